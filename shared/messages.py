@@ -1,0 +1,325 @@
+"""Message types exchanged over Zenoh and stored in flight logs (msgpack payloads).
+
+Every message is a small frozen dataclass with a class-level ``KIND`` and ``SCHEMA_VERSION``, a
+GPS-time stamp ``t_ns`` (integer ns; :class:`ControlCommandRaw` and :class:`TimeSync` also carry
+autopilot time ``t_ap_ns``) and a ``source`` id. Encoding is explicit (see :func:`encode`):
+
+- a msgpack map ``{"k": KIND, "v": SCHEMA_VERSION, <field>: <value>, ...}``;
+- vectors (``tuple[float, ...]``) are msgpack arrays of floats;
+- matrices (``Matrix``, numpy float64 2-D) are msgpack extension type 10: payload is two
+  little-endian uint32 (rows, cols) followed by rows*cols little-endian float64 in row-major order.
+
+:func:`decode` rejects unknown kinds, unknown schema versions, missing or mistyped fields and
+non-finite numbers with :class:`MessageError` (whose text names the kind and the field); callers
+count and log it, they never crash.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import struct
+import typing
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import msgpack
+import numpy as np
+import numpy.typing as npt
+
+Matrix = npt.NDArray[np.float64]
+MATRIX_EXT_TYPE = 10
+Vec3 = tuple[float, float, float]
+Vec4 = tuple[float, float, float, float]
+
+
+class MessageError(ValueError):
+    """A payload that cannot be decoded into a valid message."""
+
+
+@dataclass(frozen=True)
+class Message:
+    """Base class: GPS time stamp and source id."""
+
+    KIND: ClassVar[str] = ""
+    SCHEMA_VERSION: ClassVar[int] = 1
+    FINITE: ClassVar[bool] = True  # reject NaN/inf in numeric fields
+
+    t_ns: int
+    source: str
+
+
+@dataclass(frozen=True)
+class ImuSample(Message):
+    """Specific force f_b [m/s^2] and angular rate omega_b [rad/s] at the IMU, averaged over
+    ``dt_s`` seconds ending at ``t_ns``."""
+
+    KIND: ClassVar[str] = "imu"
+    f_b: Vec3
+    omega_b: Vec3
+    dt_s: float
+
+
+@dataclass(frozen=True)
+class GnssPos(Message):
+    """Antenna position [lat rad, lon rad, h m] with 1-sigma NED [m]."""
+
+    KIND: ClassVar[str] = "gnss_pos"
+    lla: Vec3
+    sigma_ned: Vec3
+
+
+@dataclass(frozen=True)
+class GnssVel(Message):
+    """Antenna velocity v_n [m/s] with 1-sigma [m/s]."""
+
+    KIND: ClassVar[str] = "gnss_vel"
+    v_n: Vec3
+    sigma_n: Vec3
+
+
+@dataclass(frozen=True)
+class Baro(Message):
+    """Barometric height [m] (ellipsoidal height plus a slowly varying offset), 1-sigma [m]."""
+
+    KIND: ClassVar[str] = "baro"
+    h_m: float
+    sigma_m: float
+
+
+@dataclass(frozen=True)
+class Airspeed(Message):
+    """Pitot true airspeed along body x [m/s], 1-sigma [m/s]."""
+
+    KIND: ClassVar[str] = "airspeed"
+    tas_mps: float
+    sigma_mps: float
+
+
+@dataclass(frozen=True)
+class Rpm(Message):
+    """Propeller speed [rev/min], 1-sigma [rev/min]."""
+
+    KIND: ClassVar[str] = "rpm"
+    rpm: float
+    sigma_rpm: float
+
+
+@dataclass(frozen=True)
+class ControlCommandRaw(Message):
+    """Autopilot actuator commands (normalised, see conventions) stamped in autopilot time.
+
+    ``t_ns`` is 0 (unknown GPS time); ``t_ap_ns`` is the autopilot clock."""
+
+    KIND: ClassVar[str] = "cc_raw"
+    t_ap_ns: int
+    u: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ControlCommand(Message):
+    """Actuator commands re-tagged in GPS time by the time-sync service."""
+
+    KIND: ClassVar[str] = "cc"
+    u: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class TimeSync(Message):
+    """One clock-pair sample: autopilot time ``t_ap_ns`` observed at GPS time ``t_ns``
+    (as PX4's SYSTEM_TIME / TIMESYNC give)."""
+
+    KIND: ClassVar[str] = "time_sync"
+    t_ap_ns: int
+
+
+@dataclass(frozen=True)
+class Reference(Message):
+    """Truth / reference trajectory sample (simulator truth or an external reference)."""
+
+    KIND: ClassVar[str] = "reference"
+    lla: Vec3
+    v_n: Vec3
+    q_nb: Vec4
+    omega_b: Vec3
+    wind_n: Vec3
+    actuators: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class NavSolution(Message):
+    """A navigation solution (GiiNav, VDM): state estimate and 1-sigma of its main blocks."""
+
+    KIND: ClassVar[str] = "nav"
+    lla: Vec3
+    v_n: Vec3
+    q_nb: Vec4
+    sigma_pos_ned: Vec3
+    sigma_vel_n: Vec3
+    sigma_att: Vec3
+    wind_n: Vec3
+    n_state: int
+    mode: str
+
+
+@dataclass(frozen=True)
+class GnssOutageCommand(Message):
+    """Withhold GNSS from navigation (``active``) for ``duration_s`` (0 = until cleared)."""
+
+    KIND: ClassVar[str] = "gnss_outage"
+    active: bool
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class Status(Message):
+    """A service's once-a-second status: integer counters and free-form float metrics."""
+
+    KIND: ClassVar[str] = "status"
+    FINITE: ClassVar[bool] = False
+    counters: dict[str, int] = field(default_factory=dict)
+    metrics: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class MatrixMessage(Message):
+    """A named matrix (e.g. a covariance) with its GPS stamp."""
+
+    KIND: ClassVar[str] = "matrix"
+    name: str
+    value: Matrix = field(compare=False)
+
+
+MESSAGE_TYPES: dict[str, type[Message]] = {
+    cls.KIND: cls
+    for cls in (
+        ImuSample,
+        GnssPos,
+        GnssVel,
+        Baro,
+        Airspeed,
+        Rpm,
+        ControlCommandRaw,
+        ControlCommand,
+        TimeSync,
+        Reference,
+        NavSolution,
+        GnssOutageCommand,
+        Status,
+        MatrixMessage,
+    )
+}
+
+
+def _pack_matrix(m: Matrix) -> msgpack.ExtType:
+    a = np.ascontiguousarray(m, dtype="<f8")
+    if a.ndim != 2:
+        raise MessageError(f"matrix must be 2-D, got shape {a.shape}")
+    return msgpack.ExtType(MATRIX_EXT_TYPE, struct.pack("<II", *a.shape) + a.tobytes())
+
+
+def _unpack_ext(code: int, data: bytes) -> Any:
+    if code != MATRIX_EXT_TYPE or len(data) < 8:
+        raise MessageError(f"unknown msgpack extension type {code}")
+    rows, cols = struct.unpack("<II", data[:8])
+    if len(data) != 8 + 8 * rows * cols:
+        raise MessageError(f"matrix extension of {rows}x{cols} has {len(data) - 8} data bytes")
+    return np.frombuffer(data[8:], dtype="<f8").reshape(rows, cols).astype(np.float64)
+
+
+def _to_wire(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return _pack_matrix(value) if value.ndim == 2 else [float(v) for v in value]
+    if isinstance(value, tuple):
+        return [float(v) for v in value]
+    return value
+
+
+def encode(msg: Message) -> bytes:
+    """Encode a message as msgpack bytes (see module docstring for the layout)."""
+    body: dict[str, Any] = {"k": msg.KIND, "v": msg.SCHEMA_VERSION}
+    for f in dataclasses.fields(msg):
+        body[f.name] = _to_wire(getattr(msg, f.name))
+    return bytes(msgpack.packb(body, use_bin_type=True))
+
+
+def _hints(cls: type[Message]) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _check_float(kind: str, name: str, v: Any, finite: bool) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise MessageError(f"{kind}.{name}: expected a number, got {type(v).__name__}")
+    x = float(v)
+    if finite and not math.isfinite(x):
+        raise MessageError(f"{kind}.{name}: non-finite value {x}")
+    return x
+
+
+def _convert(kind: str, name: str, tp: Any, v: Any, finite: bool) -> Any:
+    origin = typing.get_origin(tp)
+    if tp is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise MessageError(f"{kind}.{name}: expected an integer, got {type(v).__name__}")
+        return v
+    if tp is float:
+        return _check_float(kind, name, v, finite)
+    if tp is str or tp is bool:
+        if not isinstance(v, tp):
+            raise MessageError(f"{kind}.{name}: expected {tp.__name__}, got {type(v).__name__}")
+        return v
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(v, list | tuple):
+            raise MessageError(f"{kind}.{name}: expected an array, got {type(v).__name__}")
+        if not (len(args) == 2 and args[1] is Ellipsis) and len(v) != len(args):
+            raise MessageError(f"{kind}.{name}: expected {len(args)} elements, got {len(v)}")
+        return tuple(_check_float(kind, f"{name}[{i}]", x, finite) for i, x in enumerate(v))
+    if origin is dict:
+        if not isinstance(v, dict) or not all(isinstance(k, str) for k in v):
+            raise MessageError(f"{kind}.{name}: expected a map with string keys")
+        vt = typing.get_args(tp)[1]
+        return {k: _convert(kind, f"{name}.{k}", vt, x, finite) for k, x in v.items()}
+    if isinstance(v, np.ndarray):
+        if finite and not np.all(np.isfinite(v)):
+            raise MessageError(f"{kind}.{name}: non-finite matrix entries")
+        return v
+    raise MessageError(f"{kind}.{name}: unsupported value {type(v).__name__}")
+
+
+def decode(payload: bytes) -> Message:
+    """Decode msgpack bytes into the message type named by its ``k`` field.
+
+    Raises :class:`MessageError` naming the kind and field on any problem."""
+    try:
+        body = msgpack.unpackb(payload, raw=False, ext_hook=_unpack_ext, strict_map_key=True)
+    except MessageError:
+        raise
+    except Exception as exc:  # msgpack raises several unrelated exception types
+        raise MessageError(f"malformed msgpack payload ({len(payload)} bytes): {exc}") from exc
+    if not isinstance(body, dict):
+        raise MessageError(f"payload is a {type(body).__name__}, expected a map")
+    kind = body.get("k")
+    cls = MESSAGE_TYPES.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise MessageError(f"unknown message kind {kind!r}")
+    if body.get("v") != cls.SCHEMA_VERSION:
+        raise MessageError(
+            f"{kind}: unsupported schema version {body.get('v')!r} "
+            f"(this build reads {cls.SCHEMA_VERSION})"
+        )
+    hints = _hints(cls)
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name not in body:
+            raise MessageError(f"{kind}: missing field {f.name!r}")
+        kwargs[f.name] = _convert(kind, f.name, hints[f.name], body[f.name], cls.FINITE)
+    return cls(**kwargs)
+
+
+def decode_as(payload: bytes, cls: type[Message]) -> Message:
+    """Decode and require a given message type."""
+    msg = decode(payload)
+    if not isinstance(msg, cls):
+        raise MessageError(f"expected {cls.KIND}, got {msg.KIND}")
+    return msg
