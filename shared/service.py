@@ -1,0 +1,287 @@
+"""Service base shared by every VDMNav Zenoh process.
+
+A :class:`Service` owns, for one process:
+
+- a liveliness token ``vdmnav/<vehicle>/alive/<name>``;
+- a :class:`~shared.messages.Status` sample on ``vdmnav/<vehicle>/status/<name>`` once a second
+  (counters ``received``, ``rejected``, ``late``, ``dropped`` plus any the service adds; metrics
+  ``proc_mean_ms``, ``proc_max_ms`` over the last period) and a queryable on the same key that
+  replies with the latest status;
+- an inbox: subscriber callbacks only push ``(key, payload)`` into a bounded queue (a busy
+  pure-Python thread delays callbacks, so callbacks stay tiny); the main thread drains it;
+- publishers that are reliable and block under congestion by default (sensors and commands must
+  not be dropped silently).
+
+:func:`main` is the thin process entry: parse shared arguments, install SIGTERM/SIGINT handlers
+that set a stop event, open the session (closed in ``finally``), call the service's
+``run(config, session)`` and return 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import queue
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import zenoh
+
+from shared import keys
+from shared.messages import Message, MessageError, Status, decode, encode
+from shared.zenoh_session import (
+    ZenohSettings,
+    add_zenoh_args,
+    load_yaml,
+    open_session,
+    settings_from_args,
+)
+
+log = logging.getLogger(__name__)
+
+GPS_MINUS_UTC_S = 18  # leap seconds since 1980 (valid since 2017)
+STATUS_PERIOD_S = 1.0
+INBOX_SIZE = 100_000
+_LOG_FIRST_REJECTS = 5
+_LOG_EVERY_REJECT = 1000
+
+
+def gps_now_ns() -> int:
+    """Host clock as GPS time [ns] (UTC + leap seconds); used for status stamps only."""
+    return time.time_ns() + GPS_MINUS_UTC_S * 1_000_000_000
+
+
+def alive_key(service: str, vehicle: str = keys.DEFAULT_VEHICLE) -> str:
+    """Liveliness token key of one service: ``vdmnav/<vehicle>/alive/<service>``."""
+    return keys.key(f"alive/{service}", vehicle)
+
+
+@dataclass
+class ServiceConfig:
+    """What a service's ``run`` receives: identity, options and the stop event."""
+
+    name: str
+    vehicle: str = keys.DEFAULT_VEHICLE
+    zenoh: ZenohSettings = field(default_factory=ZenohSettings)
+    options: dict[str, Any] = field(default_factory=dict)
+    args: argparse.Namespace = field(default_factory=argparse.Namespace)
+    stop: threading.Event = field(default_factory=threading.Event)
+
+
+class Service:
+    """Liveliness, status, inbox and publishers of one service process (see module doc)."""
+
+    def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
+        self.session = session
+        self.config = config
+        self.name = config.name
+        self.vehicle = config.vehicle
+        self.stop = config.stop
+        self.counters: dict[str, int] = {"received": 0, "rejected": 0, "late": 0, "dropped": 0}
+        self.metrics: dict[str, float] = {}
+        self._proc_sum = 0.0
+        self._proc_n = 0
+        self._proc_max = 0.0
+        self._inbox: queue.Queue[tuple[str, bytes]] = queue.Queue(INBOX_SIZE)
+        self._subs: list[Any] = []
+        self._pubs: dict[str, zenoh.Publisher] = {}
+        self._status_key = keys.status_key(self.name, self.vehicle)
+        self._status_bytes = encode(Status(t_ns=gps_now_ns(), source=self.name))
+        self._next_status = time.monotonic()
+        self._token = session.liveliness().declare_token(alive_key(self.name, self.vehicle))
+        self._status_pub = session.declare_publisher(self._status_key)
+        self._queryable = session.declare_queryable(self._status_key, self._on_query)
+        self.publish_status()
+
+    # ---- keys and publishing -------------------------------------------------------------
+    def key(self, suffix: str) -> str:
+        """Full key of a suffix for this service's vehicle."""
+        return keys.key(suffix, self.vehicle)
+
+    def publisher(self, suffix: str, *, block: bool = True) -> zenoh.Publisher:
+        """A (cached) reliable publisher; ``block=False`` drops under congestion instead."""
+        pub = self._pubs.get(suffix)
+        if pub is None:
+            cc = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
+            pub = self.session.declare_publisher(
+                self.key(suffix), congestion_control=cc, reliability=zenoh.Reliability.RELIABLE
+            )
+            self._pubs[suffix] = pub
+        return pub
+
+    def publish(self, suffix: str, msg: Message) -> None:
+        """Encode and put ``msg`` on ``vdmnav/<vehicle>/<suffix>``."""
+        self.publisher(suffix).put(encode(msg))
+
+    # ---- inbox -----------------------------------------------------------------------------
+    def subscribe(self, suffix: str) -> None:
+        """Subscribe to ``vdmnav/<vehicle>/<suffix>`` (wildcards allowed) into the inbox."""
+        inbox = self._inbox
+        counters = self.counters
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            try:
+                inbox.put_nowait((str(sample.key_expr), sample.payload.to_bytes()))
+            except queue.Full:
+                counters["dropped"] += 1
+
+        self._subs.append(self.session.declare_subscriber(self.key(suffix), on_sample))
+
+    def decode(self, payload: bytes, where: str, cls: type[Message] | None = None) -> Message | None:
+        """Decode a payload; on failure count ``rejected``, log (rate-limited) and return None."""
+        try:
+            msg = decode(payload)
+            if cls is not None and not isinstance(msg, cls):
+                raise MessageError(f"expected {cls.KIND}, got {msg.KIND}")
+        except MessageError as exc:
+            self.counters["rejected"] += 1
+            n = self.counters["rejected"]
+            if n <= _LOG_FIRST_REJECTS or n % _LOG_EVERY_REJECT == 0:
+                log.warning("%s: rejected payload #%d on %s: %s", self.name, n, where, exc)
+            return None
+        return msg
+
+    def spin(self, handler: Callable[[str, bytes], None], timeout_s: float = 0.1) -> int:
+        """Handle inbox items for up to ``timeout_s`` (returns on the first idle wait); publish
+        status when due. Returns the number of items handled."""
+        n = 0
+        deadline = time.monotonic() + timeout_s
+        while not self.stop.is_set():
+            wait = deadline - time.monotonic()
+            try:
+                key, payload = self._inbox.get(timeout=max(wait, 0.0)) if wait > 0 else (
+                    self._inbox.get_nowait()
+                )
+            except queue.Empty:
+                break
+            self.counters["received"] += 1
+            t0 = time.perf_counter()
+            handler(key, payload)
+            self.record_processing(time.perf_counter() - t0)
+            n += 1
+            if time.monotonic() >= self._next_status:
+                self.publish_status()
+        if time.monotonic() >= self._next_status:
+            self.publish_status()
+        return n
+
+    def run_forever(
+        self, handler: Callable[[str, bytes], None], tick: Callable[[], None] | None = None
+    ) -> None:
+        """Spin until the stop event is set, calling ``tick()`` between spins."""
+        while not self.stop.is_set():
+            self.spin(handler, 0.1)
+            if tick is not None:
+                tick()
+
+    # ---- status ----------------------------------------------------------------------------
+    def count(self, name: str, n: int = 1) -> None:
+        """Add ``n`` to a counter (created at 0)."""
+        self.counters[name] = self.counters.get(name, 0) + n
+
+    def record_processing(self, dt_s: float) -> None:
+        """Account one processing duration [s] into the status metrics."""
+        self._proc_sum += dt_s
+        self._proc_n += 1
+        self._proc_max = max(self._proc_max, dt_s)
+
+    def status(self) -> Status:
+        """The current status sample (counters and metrics snapshot)."""
+        metrics = dict(self.metrics)
+        metrics["proc_mean_ms"] = 1e3 * self._proc_sum / self._proc_n if self._proc_n else 0.0
+        metrics["proc_max_ms"] = 1e3 * self._proc_max
+        metrics["inbox"] = float(self._inbox.qsize())
+        return Status(
+            t_ns=gps_now_ns(), source=self.name, counters=dict(self.counters), metrics=metrics
+        )
+
+    def publish_status(self) -> None:
+        """Publish the status now and reset the per-period processing metrics."""
+        payload = encode(self.status())
+        self._status_bytes = payload
+        self._status_pub.put(payload)
+        self._proc_sum, self._proc_n, self._proc_max = 0.0, 0, 0.0
+        self._next_status = time.monotonic() + STATUS_PERIOD_S
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        query.reply(self._status_key, self._status_bytes)
+
+    def __enter__(self) -> Service:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Publish a last status and undeclare everything (the session stays open)."""
+        if self.session.is_closed():
+            return
+        try:
+            self.publish_status()
+        finally:
+            for sub in self._subs:
+                sub.undeclare()
+            self._queryable.undeclare()
+            self._token.undeclare()
+
+
+# ---- process entry ---------------------------------------------------------------------------
+RunFn = Callable[[ServiceConfig, zenoh.Session], None]
+
+
+def add_service_args(parser: argparse.ArgumentParser) -> None:
+    """Shared arguments of every service: zenoh settings, ``--vehicle``, ``--log-level``."""
+    add_zenoh_args(parser)
+    parser.add_argument("--vehicle", default=None, help="vehicle id (default uav1)")
+    parser.add_argument("--log-level", default="INFO", help="python logging level")
+
+
+def config_from_args(name: str, args: argparse.Namespace) -> ServiceConfig:
+    """Build the :class:`ServiceConfig`: YAML ``--config`` (``vehicle``, ``zenoh`` and a section
+    named after the service), then command-line overrides."""
+    data = load_yaml(args.config) if getattr(args, "config", None) else {}
+    options = data.get(name) or {}
+    if not isinstance(options, dict):
+        raise ValueError(f"config {args.config}: section {name!r} must be a mapping")
+    vehicle = getattr(args, "vehicle", None) or data.get("vehicle") or keys.DEFAULT_VEHICLE
+    keys.key("x", vehicle)  # validates the id
+    return ServiceConfig(
+        name=name, vehicle=vehicle, zenoh=settings_from_args(args), options=options, args=args
+    )
+
+
+def install_signal_handlers(stop: threading.Event) -> None:
+    """SIGTERM and SIGINT set ``stop`` (the main loop then returns and the session closes)."""
+
+    def handler(signum: int, _frame: Any) -> None:
+        log.info("signal %d: stopping", signum)
+        stop.set()
+
+    signal.signal(signal.SIGTERM, handler)
+    signal.signal(signal.SIGINT, handler)
+
+
+def main(name: str, args: argparse.Namespace, run: RunFn) -> int:
+    """Run one service process to completion; returns the exit code (0 on a clean stop)."""
+    logging.basicConfig(
+        level=getattr(args, "log_level", "INFO").upper(),
+        format=f"%(asctime)s {name} %(levelname)s %(message)s",
+    )
+    config = config_from_args(name, args)
+    install_signal_handlers(config.stop)
+    with open_session(config.zenoh) as session:
+        run(config, session)
+    return 0
+
+
+def standalone(name: str, build: Callable[[argparse.ArgumentParser], None], run: RunFn) -> int:
+    """``python -m services.<name>``: a parser with shared args plus ``build``'s, then
+    :func:`main`."""
+    parser = argparse.ArgumentParser(prog=f"python -m services.{name}")
+    add_service_args(parser)
+    build(parser)
+    return main(name, parser.parse_args(), run)

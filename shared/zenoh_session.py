@@ -1,0 +1,169 @@
+"""Zenoh session helper: one place that turns YAML / command-line settings into a session.
+
+Defaults are chosen for the facts measured on this system (see ``docs/services.md``):
+
+- a peer without ``listen`` listens on every interface, so the default listener is loopback with
+  an OS-chosen port (``tcp/127.0.0.1:0``); a router does not relay between peers that have no
+  listener of their own, so every peer keeps one;
+- multicast scouting is off by default (endpoints are explicit);
+- the default ``connect`` endpoint is the onboard router at ``tcp/127.0.0.1:7447``.
+
+YAML layout (all keys optional)::
+
+    zenoh:
+      mode: peer            # peer | client | router
+      listen: [tcp/127.0.0.1:0]
+      connect: [tcp/127.0.0.1:7447]
+      multicast_scouting: false
+      cfg: {"transport/shared_memory/enabled": "false"}   # raw json5 inserts
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+import zenoh
+
+MODES = ("peer", "client", "router")
+DEFAULT_ROUTER = "tcp/127.0.0.1:7447"
+DEFAULT_LISTEN = "tcp/127.0.0.1:0"
+
+
+class ZenohSettingsError(ValueError):
+    """Invalid Zenoh settings (names the offending key or argument)."""
+
+
+@dataclass(frozen=True)
+class ZenohSettings:
+    """Everything needed to open a session.
+
+    ``extra`` maps a Zenoh config path (``a/b/c``) to a json5 value text, applied last."""
+
+    mode: str = "peer"
+    listen: tuple[str, ...] = (DEFAULT_LISTEN,)
+    connect: tuple[str, ...] = (DEFAULT_ROUTER,)
+    multicast_scouting: bool = False
+    extra: tuple[tuple[str, str], ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ZenohSettingsError(f"zenoh mode {self.mode!r} is not one of {MODES}")
+        for ep in (*self.listen, *self.connect):
+            if "/" not in ep:
+                raise ZenohSettingsError(f"zenoh endpoint {ep!r} must look like tcp/HOST:PORT")
+
+    def to_config(self) -> zenoh.Config:
+        """Build a :class:`zenoh.Config` from these settings."""
+        cfg = zenoh.Config()
+        cfg.insert_json5("mode", json.dumps(self.mode))
+        # a client has no listener; routers and peers always get explicit ones
+        if self.mode != "client":
+            cfg.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
+        cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
+        cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
+        for path, value in self.extra:
+            try:
+                cfg.insert_json5(path, value)
+            except Exception as exc:  # zenoh raises ZError with the parser's text
+                raise ZenohSettingsError(f"zenoh --cfg {path}:{value}: {exc}") from exc
+        return cfg
+
+
+def _as_endpoints(name: str, value: Any) -> tuple[str, ...]:
+    if isinstance(value, str):
+        return (value,)
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ZenohSettingsError(f"zenoh.{name}: expected a list of endpoint strings")
+    return tuple(value)
+
+
+def settings_from_mapping(data: Mapping[str, Any], base: ZenohSettings | None = None) -> ZenohSettings:
+    """Settings from a ``zenoh:`` YAML mapping, overriding ``base`` (default settings)."""
+    s = base or ZenohSettings()
+    unknown = set(data) - {"mode", "listen", "connect", "multicast_scouting", "cfg"}
+    if unknown:
+        raise ZenohSettingsError(f"zenoh: unknown keys {sorted(unknown)}")
+    if "mode" in data:
+        s = replace(s, mode=str(data["mode"]))
+    if "listen" in data:
+        s = replace(s, listen=_as_endpoints("listen", data["listen"]))
+    if "connect" in data:
+        s = replace(s, connect=_as_endpoints("connect", data["connect"]))
+    if "multicast_scouting" in data:
+        if not isinstance(data["multicast_scouting"], bool):
+            raise ZenohSettingsError("zenoh.multicast_scouting: expected true or false")
+        s = replace(s, multicast_scouting=data["multicast_scouting"])
+    if "cfg" in data:
+        cfg = data["cfg"]
+        if not isinstance(cfg, dict):
+            raise ZenohSettingsError("zenoh.cfg: expected a mapping of config path -> json5 value")
+        extra = tuple((str(k), v if isinstance(v, str) else json.dumps(v)) for k, v in cfg.items())
+        s = replace(s, extra=s.extra + extra)
+    return s
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML file into a mapping (empty file -> ``{}``)."""
+    try:
+        data = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ZenohSettingsError(f"cannot read config {path}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise ZenohSettingsError(f"config {path}: top level must be a mapping")
+    return data
+
+
+def add_zenoh_args(parser: argparse.ArgumentParser) -> None:
+    """Add ``--config --mode --listen --connect --multicast-scouting --cfg`` to a parser."""
+    g = parser.add_argument_group("zenoh")
+    g.add_argument("--config", help="YAML file with a 'zenoh:' section (and service options)")
+    g.add_argument("--mode", choices=MODES, help="zenoh mode (default peer)")
+    g.add_argument("--listen", action="append", metavar="ENDPOINT", help="listen endpoint")
+    g.add_argument("--connect", action="append", metavar="ENDPOINT", help="connect endpoint")
+    g.add_argument(
+        "--multicast-scouting",
+        choices=("on", "off"),
+        help="multicast scouting (default off)",
+    )
+    g.add_argument(
+        "--cfg", action="append", metavar="KEY:VALUE", help="raw zenoh config insert (json5)"
+    )
+
+
+def settings_from_args(args: argparse.Namespace) -> ZenohSettings:
+    """YAML (``--config``) first, then command-line overrides."""
+    s = ZenohSettings()
+    if getattr(args, "config", None):
+        s = settings_from_mapping(load_yaml(args.config).get("zenoh") or {}, s)
+    if getattr(args, "mode", None):
+        s = replace(s, mode=args.mode)
+    if getattr(args, "listen", None):
+        s = replace(s, listen=tuple(args.listen))
+    if getattr(args, "connect", None):
+        s = replace(s, connect=tuple(args.connect))
+    if getattr(args, "multicast_scouting", None):
+        s = replace(s, multicast_scouting=args.multicast_scouting == "on")
+    for item in getattr(args, "cfg", None) or []:
+        path, sep, value = item.partition(":")
+        if not sep or not path:
+            raise ZenohSettingsError(f"--cfg {item!r}: expected KEY:VALUE")
+        s = replace(s, extra=(*s.extra, (path, value)))
+    return s
+
+
+@contextmanager
+def open_session(settings: ZenohSettings) -> Iterator[zenoh.Session]:
+    """Open a session and always close it (a session with Python callbacks otherwise hangs
+    the interpreter at exit)."""
+    session = zenoh.open(settings.to_config())
+    try:
+        yield session
+    finally:
+        session.close()

@@ -1,0 +1,108 @@
+"""Session helper and service base over real Zenoh sessions on loopback."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+from pathlib import Path
+
+import pytest
+import zenoh
+from svc_helpers import wait_for
+
+from shared import keys
+from shared.messages import GnssPos, Status, decode, encode
+from shared.service import Service, ServiceConfig, alive_key
+from shared.zenoh_session import (
+    ZenohSettings,
+    ZenohSettingsError,
+    add_zenoh_args,
+    settings_from_args,
+)
+
+
+def _parse(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser()
+    add_zenoh_args(p)
+    return p.parse_args(argv)
+
+
+def test_settings_yaml_then_cli(tmp_path: Path) -> None:
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(
+        "zenoh:\n  mode: client\n  connect: [tcp/10.0.0.1:7447]\n"
+        "  multicast_scouting: true\n  cfg: {'timestamping/enabled': true}\n"
+    )
+    s = settings_from_args(_parse(["--config", str(cfg)]))
+    assert s.mode == "client" and s.connect == ("tcp/10.0.0.1:7447",)
+    assert s.multicast_scouting is True
+    assert s.extra == (("timestamping/enabled", "true"),)
+    s = settings_from_args(
+        _parse(["--config", str(cfg), "--mode", "peer", "--connect", "tcp/127.0.0.1:1",
+                "--multicast-scouting", "off", "--cfg", "queries_default_timeout:5000"])
+    )
+    assert (s.mode, s.connect, s.multicast_scouting) == ("peer", ("tcp/127.0.0.1:1",), False)
+    assert s.extra[-1] == ("queries_default_timeout", "5000")
+    conf = s.to_config().get_json("queries_default_timeout")
+    assert conf == "5000"
+
+
+def test_settings_errors_name_the_problem(tmp_path: Path) -> None:
+    with pytest.raises(ZenohSettingsError, match="mode"):
+        ZenohSettings(mode="bogus")
+    with pytest.raises(ZenohSettingsError, match="endpoint"):
+        ZenohSettings(connect=("nonsense",))
+    with pytest.raises(ZenohSettingsError, match="KEY:VALUE"):
+        settings_from_args(_parse(["--cfg", "novalue"]))
+    bad = tmp_path / "b.yaml"
+    bad.write_text("zenoh:\n  lisen: [x]\n")
+    with pytest.raises(ZenohSettingsError, match="lisen"):
+        settings_from_args(_parse(["--config", str(bad)]))
+
+
+def test_default_peer_listens_on_loopback_only() -> None:
+    conf = ZenohSettings().to_config()
+    assert "127.0.0.1" in conf.get_json("listen/endpoints")
+    assert conf.get_json("scouting/multicast/enabled") == "false"
+
+
+def test_service_status_liveliness_and_rejects(
+    session: zenoh.Session, client_settings: ZenohSettings
+) -> None:
+    got: list[Status] = []
+    status_key = keys.status_key("probe")
+    sub = session.declare_subscriber(
+        status_key, lambda s: got.append(decode(s.payload.to_bytes()))  # type: ignore[arg-type]
+    )
+    config = ServiceConfig(name="probe", zenoh=client_settings)
+    handled: list[str] = []
+    with zenoh.open(client_settings.to_config()) as svc_session, Service(svc_session, config) as svc:
+        svc.subscribe("sensor/**")
+
+        def handle(key: str, payload: bytes) -> None:
+            if svc.decode(payload, key) is not None:
+                handled.append(key)
+
+        t = threading.Thread(target=svc.run_forever, args=(handle,))
+        t.start()
+        try:
+            good = encode(GnssPos(t_ns=1, source="t", lla=(0.1, 0.2, 3.0), sigma_ned=(1, 1, 1)))
+            pub = session.declare_publisher(keys.key(keys.GNSS_POS))
+            assert wait_for(lambda: svc.counters["received"] > 0 or (pub.put(good) and False), 10)
+            pub.put(b"\x01garbage")
+            pub.put(encode(GnssPos(t_ns=1, source="t", lla=(0.1, 0.2, 3.0),
+                                   sigma_ned=(1, 1, 1))).replace(b"\xa1v\x01", b"\xa1v\x07"))
+            assert wait_for(lambda: svc.counters["rejected"] >= 2)
+            assert wait_for(lambda: any(s.counters.get("rejected", 0) >= 2 for s in got), 5)
+            replies = list(session.get(status_key, timeout=5))
+            st = decode(replies[0].ok.payload.to_bytes())  # type: ignore[union-attr]
+            assert isinstance(st, Status) and st.source == "probe"
+            assert set(st.counters) >= {"received", "rejected", "late", "dropped"}
+            assert "proc_mean_ms" in st.metrics
+            tokens = list(session.liveliness().get(alive_key("probe"), timeout=5))
+            assert len(tokens) == 1
+        finally:
+            config.stop.set()
+            t.join(5)
+    assert not t.is_alive()
+    assert handled and all(k == keys.key(keys.GNSS_POS) for k in handled)
