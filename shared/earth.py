@@ -53,9 +53,7 @@ def omega_ie_n(lat: float) -> Vec:
 def omega_en_n(lat: float, h: float, v_n: Vec) -> Vec:
     """Transport rate omega_en^n [rad/s], shape (3,), for NED velocity ``v_n`` [m/s]."""
     m, n = radii(lat)
-    return np.array(
-        [v_n[1] / (n + h), -v_n[0] / (m + h), -v_n[1] * math.tan(lat) / (n + h)]
-    )
+    return np.array([v_n[1] / (n + h), -v_n[0] / (m + h), -v_n[1] * math.tan(lat) / (n + h)])
 
 
 def d_inv(lat: float, h: float) -> Vec:
@@ -96,9 +94,7 @@ def _r_ne(lat: float, lon: float) -> Vec:
     """Rotation ECEF -> NED at (lat, lon), shape (3, 3)."""
     sl, cl = math.sin(lat), math.cos(lat)
     so, co = math.sin(lon), math.cos(lon)
-    return np.array(
-        [[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]]
-    )
+    return np.array([[-sl * co, -sl * so, cl], [-so, co, 0.0], [-cl * co, -cl * so, -sl]])
 
 
 def lla_to_ned(lla: Vec, lla_ref: Vec) -> Vec:

@@ -243,8 +243,15 @@ def encode(msg: Message) -> bytes:
     return bytes(msgpack.packb(body, use_bin_type=True))
 
 
+_HINTS: dict[type[Message], dict[str, Any]] = {}
+
+
 def _hints(cls: type[Message]) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
+    """Resolved field annotations of a message class (cached)."""
+    h = _HINTS.get(cls)
+    if h is None:
+        h = _HINTS[cls] = typing.get_type_hints(cls)
+    return h
 
 
 def _check_float(kind: str, name: str, v: Any, finite: bool) -> float:
@@ -313,7 +320,7 @@ def decode(payload: bytes) -> Message:
     for f in dataclasses.fields(cls):
         if f.name not in body:
             raise MessageError(f"{kind}: missing field {f.name!r}")
-        kwargs[f.name] = _convert(kind, f.name, hints[f.name], body[f.name], cls.FINITE)
+        kwargs[f.name] = _convert(cls.KIND, f.name, hints[f.name], body[f.name], cls.FINITE)
     return cls(**kwargs)
 
 

@@ -1,0 +1,123 @@
+# VDMNav platform configuration: ConcordeS-class delta wing (two elevons, one propeller), eq. (21)-(26).
+# The real ConcordeS figures are not public; this configuration uses the published Zagi flying wing
+# (Beard & McLain App. E, SuwonLee-KMU/pyMAV via ../shared/reference/PARAMETERS.md).
+# Every entry: value, unit, description, source; optional min/max bounds checked at load time.
+schema: 1
+platform:
+  name: concordes
+  kind: delta
+
+airframe:
+  mass: {value: 1.56, unit: kg, min: 0.1, max: 100, description: "take-off mass m_0 of eq. (8)", source: "Zagi, B&M App. E"}
+  Ixx: {value: 0.1147, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element xx", source: "Zagi Jx"}
+  Iyy: {value: 0.0576, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element yy", source: "Zagi Jy"}
+  Izz: {value: 0.1712, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element zz", source: "Zagi Jz"}
+  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xy", source: "symmetric airframe"}
+  Ixz: {value: -0.0015, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xz (= -Jxz)", source: "Zagi Jxz = 0.0015"}
+  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element yz", source: "symmetric airframe"}
+  S: {value: 0.2589, unit: m^2, min: 0.01, max: 20, description: "wing surface", source: "Zagi"}
+  b: {value: 1.4224, unit: m, min: 0.1, max: 20, description: "wing span", source: "Zagi"}
+  c: {value: 0.3302, unit: m, min: 0.01, max: 5, description: "mean aerodynamic chord", source: "Zagi"}
+  D: {value: 0.20, unit: m, min: 0.01, max: 5, description: "propeller diameter", source: "PARAMETERS.md: about 0.20"}
+
+atmosphere:
+  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density used by the VDM (ISA near 500 m)", source: "ISA 1976 at 500 m: 1.167; rounded"}
+
+# Eq. (5): a_dot = (gain * u + offset - a) / tau. Commands u are normalised (docs/conventions.md).
+actuators:
+  - name: n
+    command: throttle
+    tau: {value: 0.08, unit: s, min: 0.001, max: 5, description: "motor/propeller speed lag", source: "PARAMETERS.md: motor about 80 ms"}
+    gain: {value: 250.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed per unit throttle", source: "chosen: 15000 rpm at full throttle"}
+    offset: {value: 0.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed at zero throttle", source: "chosen"}
+    sigma: {value: 3.0, unit: rev/s/sqrt(s), min: 0, max: 1000, description: "process noise of the actuator state", source: "tuned"}
+  - name: dL
+    command: elevon_left
+    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "left elevon servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    gain: {value: 0.4363, unit: rad, min: -2, max: 2, description: "left elevon deflection per unit command (25 deg)", source: "chosen"}
+    offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "left elevon trim offset", source: "chosen"}
+    sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
+  - name: dR
+    command: elevon_right
+    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "right elevon servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    gain: {value: 0.4363, unit: rad, min: -2, max: 2, description: "right elevon deflection per unit command (25 deg)", source: "chosen"}
+    offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "right elevon trim offset", source: "chosen"}
+    sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
+
+# A-priori coefficients of eq. (21)-(26) plus the thrust polynomial of eq. (9).
+coefficients:
+  C_FT1: {value: 0.09357, sigma: 0.094, unit: "-", description: "thrust polynomial, constant", source: "Aerosonde shape (Zagi motor model differs): 100 % sigma"}
+  C_FT2: {value: -0.06044, sigma: 0.06, unit: "-", description: "thrust polynomial, J", source: "Aerosonde shape: 100 % sigma"}
+  C_FT3: {value: -0.1079, sigma: 0.11, unit: "-", description: "thrust polynomial, J^2", source: "Aerosonde shape: 100 % sigma"}
+  C_Fx0: {value: -0.01631, sigma: 0.008, unit: "-", description: "x force, constant (-C_D0)", source: "Zagi mapping, PARAMETERS.md"}
+  C_Fx_alpha2: {value: 3.51, sigma: 1.75, unit: 1/rad^2, description: "x force, alpha^2", source: "Zagi mapping"}
+  C_Fy0: {value: 0.0, sigma: 0.01, unit: "-", description: "side force, constant", source: "symmetric airframe"}
+  C_Fy_beta: {value: -0.07359, sigma: 0.037, unit: 1/rad, description: "side force, beta", source: "Zagi C_Y_beta"}
+  C_Fz0: {value: -0.09167, sigma: 0.046, unit: "-", description: "z force, constant (-C_L0)", source: "Zagi mapping"}
+  C_Fz_alpha: {value: -3.518, sigma: 1.76, unit: 1/rad, description: "z force, alpha", source: "Zagi mapping"}
+  C_Mx0: {value: 0.0, sigma: 0.005, unit: "-", description: "roll moment, constant", source: "symmetric airframe"}
+  C_Mx_da: {value: 0.1682, sigma: 0.084, unit: 1/rad, description: "roll moment, differential elevon", source: "Zagi C_l_da"}
+  C_My0: {value: -0.02338, sigma: 0.012, unit: "-", description: "pitch moment, constant", source: "Zagi C_m0"}
+  C_My_de: {value: -0.3254, sigma: 0.16, unit: 1/rad, description: "pitch moment, symmetric elevon", source: "Zagi C_m_de"}
+  C_Mz_beta: {value: -0.0004, sigma: 0.01, unit: 1/rad, description: "yaw moment, beta", source: "Zagi C_n_beta (as tabulated)"}
+
+lever_arms:
+  r_bI: {value: [0.03, 0.0, -0.01], unit: m, description: "IMU position in body frame (from CoM)", source: "chosen payload bay"}
+  r_bG: {value: [-0.1, 0.0, -0.06], unit: m, description: "GNSS antenna position in body frame", source: "chosen on the fuselage top"}
+  r_bP: {value: [0.25, 0.0, 0.0], unit: m, description: "pitot tube position in body frame", source: "chosen on the wing"}
+
+# Sensor observation settings. period_s: expected period; wait_s: how long the timer waits for late data;
+# gate: chi-square gate probability of the innovation test.
+sensors:
+  imu:
+    sigma_f: {value: 0.25, unit: m/s^2, min: 0, max: 50, description: "accelerometer observation noise (vibration-dominated)", source: "tuned; STIM318 VRW 0.06 m/s/sqrt(h) is far smaller"}
+    sigma_w: {value: 0.002, unit: rad/s, min: 0, max: 1, description: "gyro observation noise", source: "tuned; STIM318 ARW 0.15 deg/sqrt(h)"}
+    period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
+    wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+    bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
+    bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
+  gnss_pos:
+    sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
+    period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
+    wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data (GNSS latency up to 300 ms)", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  gnss_vel:
+    sigma_n: {value: [0.05, 0.05, 0.1], unit: m/s, description: "velocity noise when the receiver gives none", source: "PARAMETERS.md"}
+    period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
+    wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  baro:
+    enabled: {value: false, unit: "-", description: "fuse barometric height", source: "off by default (paper: IMU+GNSS)"}
+    sigma_m: {value: 1.0, unit: m, min: 0, max: 100, description: "barometric height noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  airspeed:
+    enabled: {value: false, unit: "-", description: "fuse pitot airspeed (complementary sensor)", source: "off by default"}
+    sigma_mps: {value: 0.5, unit: m/s, min: 0, max: 20, description: "true airspeed noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  rpm:
+    enabled: {value: false, unit: "-", description: "fuse propeller speed", source: "off by default"}
+    sigma_rpm: {value: 60.0, unit: rev/min, min: 0, max: 10000, description: "propeller speed noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+
+filter:
+  period_s: {value: 0.01, unit: s, min: 0.001, max: 0.1, description: "EKF prediction period (RK4 step)", source: "paper: 10 ms"}
+  reduce_after_s: {value: 600.0, unit: s, min: 0, max: 100000, description: "switch full -> reduced state this long after initialisation", source: "paper: 10 min"}
+  retention_s: {value: 1.0, unit: s, min: 0.01, max: 60, description: "how long saved states are kept for back-propagation", source: "chosen: > max GNSS latency"}
+  buffer_capacity: {value: 4096, unit: samples, min: 16, max: 1000000, description: "per-stream circular buffer capacity", source: "chosen"}
+  process_noise:
+    force: {value: 0.3, unit: m/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the specific force (body)", source: "tuned"}
+    moment: {value: 0.5, unit: rad/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the angular acceleration (body)", source: "tuned"}
+    wind: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "wind random walk", source: "tuned"}
+    coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
+    bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
+    bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
+  init:
+    wind_sigma: {value: 3.0, unit: m/s, min: 0, max: 50, description: "initial wind sigma", source: "chosen"}
+    omega_sigma: {value: 0.01, unit: rad/s, min: 0, max: 10, description: "initial body-rate sigma", source: "chosen"}

@@ -1,0 +1,138 @@
+# VDMNav platform configuration: TP2-class conventional fixed wing (aileron, elevator, rudder, one propeller).
+# The real TP2's figures are not public; this configuration uses the published Aerosonde set
+# (Beard & McLain 2nd ed., byu-magicc/mavsim_public aerosonde_parameters.py, via
+# ../shared/reference/PARAMETERS.md) mapped onto the VDM of eq. (9)-(15).
+# Every entry: value, unit, description, source; optional min/max bounds checked at load time.
+schema: 1
+platform:
+  name: tp2
+  kind: conventional
+
+airframe:
+  mass: {value: 11.0, unit: kg, min: 0.1, max: 100, description: "take-off mass m_0 of eq. (8)", source: "Aerosonde, B&M 2nd ed."}
+  Ixx: {value: 0.8244, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element xx", source: "Aerosonde Jx"}
+  Iyy: {value: 1.135, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element yy", source: "Aerosonde Jy"}
+  Izz: {value: 1.759, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element zz", source: "Aerosonde Jz"}
+  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xy", source: "symmetric airframe"}
+  Ixz: {value: -0.1204, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xz (= -Jxz)", source: "Aerosonde Jxz = 0.1204"}
+  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element yz", source: "symmetric airframe"}
+  S: {value: 0.55, unit: m^2, min: 0.01, max: 20, description: "wing surface", source: "Aerosonde"}
+  b: {value: 2.8956, unit: m, min: 0.1, max: 20, description: "wing span", source: "Aerosonde"}
+  c: {value: 0.18994, unit: m, min: 0.01, max: 5, description: "mean aerodynamic chord", source: "Aerosonde"}
+  D: {value: 0.508, unit: m, min: 0.01, max: 5, description: "propeller diameter", source: "Aerosonde"}
+
+atmosphere:
+  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density used by the VDM (ISA near 500 m)", source: "ISA 1976 at 500 m: 1.167; rounded"}
+
+# Eq. (5): a_dot = (gain * u + offset - a) / tau. Commands u are normalised (docs/conventions.md).
+actuators:
+  - name: n
+    command: throttle
+    tau: {value: 0.08, unit: s, min: 0.001, max: 5, description: "motor/propeller speed lag", source: "PARAMETERS.md: motor about 80 ms"}
+    gain: {value: 150.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed per unit throttle", source: "chosen: 9000 rpm at full throttle"}
+    offset: {value: 0.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed at zero throttle", source: "chosen"}
+    sigma: {value: 2.0, unit: rev/s/sqrt(s), min: 0, max: 1000, description: "process noise of the actuator state", source: "tuned"}
+  - name: da
+    command: aileron
+    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "aileron servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    gain: {value: 0.4363, unit: rad, min: -2, max: 2, description: "aileron deflection per unit command (25 deg)", source: "chosen"}
+    offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "aileron trim offset", source: "chosen"}
+    sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
+  - name: de
+    command: elevator
+    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "elevator servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    gain: {value: 0.4363, unit: rad, min: -2, max: 2, description: "elevator deflection per unit command (25 deg)", source: "chosen"}
+    offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "elevator trim offset", source: "chosen"}
+    sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
+  - name: dr
+    command: rudder
+    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "rudder servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    gain: {value: 0.4363, unit: rad, min: -2, max: 2, description: "rudder deflection per unit command (25 deg)", source: "chosen"}
+    offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "rudder trim offset", source: "chosen"}
+    sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
+
+# A-priori coefficients of eq. (16) (order as in the paper, with NOTES.md's reading of the moment list).
+# sigma: 1-sigma a-priori uncertainty (50 % of the value; 100 % or absolute for terms without counterpart).
+coefficients:
+  C_FT1: {value: 0.09357, sigma: 0.047, unit: "-", description: "thrust polynomial, constant", source: "Aerosonde C_T0"}
+  C_FT2: {value: -0.06044, sigma: 0.03, unit: "-", description: "thrust polynomial, J", source: "Aerosonde C_T1"}
+  C_FT3: {value: -0.1079, sigma: 0.054, unit: "-", description: "thrust polynomial, J^2", source: "Aerosonde C_T2"}
+  C_Fx1: {value: -0.0424, sigma: 0.021, unit: "-", description: "x force, constant (-C_D0)", source: "PARAMETERS.md mapping"}
+  C_Fx_alpha: {value: 0.098, sigma: 0.098, unit: 1/rad, description: "x force, alpha", source: "PARAMETERS.md mapping"}
+  C_Fx_alpha2: {value: 5.63, sigma: 2.8, unit: 1/rad^2, description: "x force, alpha^2", source: "PARAMETERS.md mapping"}
+  C_Fx_beta2: {value: 0.0, sigma: 0.5, unit: 1/rad^2, description: "x force, beta^2", source: "no counterpart: 0, large sigma"}
+  C_Fy1: {value: -0.98, sigma: 0.49, unit: 1/rad, description: "side force, beta", source: "Aerosonde C_Y_beta"}
+  C_Fz1: {value: -0.23, sigma: 0.115, unit: "-", description: "z force, constant (-C_L0)", source: "PARAMETERS.md mapping"}
+  C_Fz_alpha: {value: -5.652, sigma: 2.8, unit: 1/rad, description: "z force, alpha", source: "PARAMETERS.md mapping"}
+  C_Mx_da: {value: 0.17, sigma: 0.085, unit: 1/rad, description: "roll moment, aileron", source: "Aerosonde C_l_da"}
+  C_Mx_beta: {value: -0.13, sigma: 0.065, unit: 1/rad, description: "roll moment, beta", source: "Aerosonde C_l_beta"}
+  C_Mx_wx: {value: -0.51, sigma: 0.25, unit: "-", description: "roll moment, non-dimensional roll rate", source: "Aerosonde C_l_p"}
+  C_Mx_wz: {value: 0.25, sigma: 0.125, unit: "-", description: "roll moment, non-dimensional yaw rate", source: "Aerosonde C_l_r"}
+  C_My1: {value: 0.0135, sigma: 0.0135, unit: "-", description: "pitch moment, constant", source: "Aerosonde C_m0"}
+  C_My_de: {value: -0.99, sigma: 0.5, unit: 1/rad, description: "pitch moment, elevator", source: "Aerosonde C_m_de"}
+  C_My_wy: {value: -38.21, sigma: 19.0, unit: "-", description: "pitch moment, non-dimensional pitch rate", source: "Aerosonde C_m_q"}
+  C_My_alpha: {value: -2.74, sigma: 1.37, unit: 1/rad, description: "pitch moment, alpha", source: "Aerosonde C_m_alpha"}
+  C_Mz_dr: {value: -0.069, sigma: 0.035, unit: 1/rad, description: "yaw moment, rudder", source: "Aerosonde C_n_dr"}
+  C_Mz_wz: {value: -0.095, sigma: 0.048, unit: "-", description: "yaw moment, non-dimensional yaw rate", source: "Aerosonde C_n_r"}
+  C_Mz_beta: {value: 0.073, sigma: 0.037, unit: 1/rad, description: "yaw moment, beta", source: "Aerosonde C_n_beta"}
+
+lever_arms:
+  r_bI: {value: [0.05, 0.0, -0.02], unit: m, description: "IMU position in body frame (from CoM)", source: "chosen payload bay"}
+  r_bG: {value: [-0.3, 0.0, -0.15], unit: m, description: "GNSS antenna position in body frame", source: "chosen on the fuselage top"}
+  r_bP: {value: [0.6, 0.4, 0.0], unit: m, description: "pitot tube position in body frame", source: "chosen on the wing"}
+
+# Sensor observation settings. period_s: expected period; wait_s: how long the timer waits for late data;
+# gate: chi-square gate probability of the innovation test.
+sensors:
+  imu:
+    sigma_f: {value: 0.25, unit: m/s^2, min: 0, max: 50, description: "accelerometer observation noise (vibration-dominated)", source: "tuned; STIM318 VRW 0.06 m/s/sqrt(h) is far smaller"}
+    sigma_w: {value: 0.002, unit: rad/s, min: 0, max: 1, description: "gyro observation noise", source: "tuned; STIM318 ARW 0.15 deg/sqrt(h)"}
+    period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
+    wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+    bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
+    bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
+  gnss_pos:
+    sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
+    period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
+    wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data (GNSS latency up to 300 ms)", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  gnss_vel:
+    sigma_n: {value: [0.05, 0.05, 0.1], unit: m/s, description: "velocity noise when the receiver gives none", source: "PARAMETERS.md"}
+    period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
+    wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  baro:
+    enabled: {value: false, unit: "-", description: "fuse barometric height", source: "off by default (paper: IMU+GNSS)"}
+    sigma_m: {value: 1.0, unit: m, min: 0, max: 100, description: "barometric height noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  airspeed:
+    enabled: {value: false, unit: "-", description: "fuse pitot airspeed (complementary sensor)", source: "off by default"}
+    sigma_mps: {value: 0.5, unit: m/s, min: 0, max: 20, description: "true airspeed noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+  rpm:
+    enabled: {value: false, unit: "-", description: "fuse propeller speed", source: "off by default"}
+    sigma_rpm: {value: 60.0, unit: rev/min, min: 0, max: 10000, description: "propeller speed noise", source: "chosen"}
+    period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
+    wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
+    gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+
+filter:
+  period_s: {value: 0.01, unit: s, min: 0.001, max: 0.1, description: "EKF prediction period (RK4 step)", source: "paper: 10 ms"}
+  reduce_after_s: {value: 600.0, unit: s, min: 0, max: 100000, description: "switch full -> reduced state this long after initialisation", source: "paper: 10 min"}
+  retention_s: {value: 1.0, unit: s, min: 0.01, max: 60, description: "how long saved states are kept for back-propagation", source: "chosen: > max GNSS latency"}
+  buffer_capacity: {value: 4096, unit: samples, min: 16, max: 1000000, description: "per-stream circular buffer capacity", source: "chosen"}
+  process_noise:
+    force: {value: 0.3, unit: m/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the specific force (body)", source: "tuned"}
+    moment: {value: 0.5, unit: rad/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the angular acceleration (body)", source: "tuned"}
+    wind: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "wind random walk", source: "tuned"}
+    coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
+    bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
+    bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
+  init:
+    wind_sigma: {value: 3.0, unit: m/s, min: 0, max: 50, description: "initial wind sigma", source: "chosen"}
+    omega_sigma: {value: 0.01, unit: rad/s, min: 0, max: 10, description: "initial body-rate sigma", source: "chosen"}
