@@ -27,12 +27,17 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Self
 
 import zenoh
 
 from shared import keys
-from shared.messages import Message, MessageError, Status, decode, encode
+from shared.messages import Message, MessageError, Status
+
+try:  # the fast codec (byte-identical, ~10x faster) when present
+    from shared.flightlog_codec import decode, encode
+except ImportError:  # pragma: no cover
+    from shared.messages import decode, encode
 from shared.zenoh_session import (
     ZenohSettings,
     add_zenoh_args,
@@ -70,6 +75,14 @@ class ServiceConfig:
     options: dict[str, Any] = field(default_factory=dict)
     args: argparse.Namespace = field(default_factory=argparse.Namespace)
     stop: threading.Event = field(default_factory=threading.Event)
+
+    def get(self, name: str, default: Any = None) -> Any:
+        """An option: the command-line value if given (not None), else the YAML section's value,
+        else ``default``."""
+        value = getattr(self.args, name, None)
+        if value is not None:
+            return value
+        return self.options.get(name, default)
 
 
 class Service:
@@ -131,7 +144,9 @@ class Service:
 
         self._subs.append(self.session.declare_subscriber(self.key(suffix), on_sample))
 
-    def decode(self, payload: bytes, where: str, cls: type[Message] | None = None) -> Message | None:
+    def decode(
+        self, payload: bytes, where: str, cls: type[Message] | None = None
+    ) -> Message | None:
         """Decode a payload; on failure count ``rejected``, log (rate-limited) and return None."""
         try:
             msg = decode(payload)
@@ -153,8 +168,10 @@ class Service:
         while not self.stop.is_set():
             wait = deadline - time.monotonic()
             try:
-                key, payload = self._inbox.get(timeout=max(wait, 0.0)) if wait > 0 else (
-                    self._inbox.get_nowait()
+                key, payload = (
+                    self._inbox.get(timeout=max(wait, 0.0))
+                    if wait > 0
+                    else (self._inbox.get_nowait())
                 )
             except queue.Empty:
                 break
@@ -210,7 +227,7 @@ class Service:
     def _on_query(self, query: zenoh.Query) -> None:
         query.reply(self._status_key, self._status_bytes)
 
-    def __enter__(self) -> Service:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc: object) -> None:

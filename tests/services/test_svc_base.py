@@ -38,8 +38,20 @@ def test_settings_yaml_then_cli(tmp_path: Path) -> None:
     assert s.multicast_scouting is True
     assert s.extra == (("timestamping/enabled", "true"),)
     s = settings_from_args(
-        _parse(["--config", str(cfg), "--mode", "peer", "--connect", "tcp/127.0.0.1:1",
-                "--multicast-scouting", "off", "--cfg", "queries_default_timeout:5000"])
+        _parse(
+            [
+                "--config",
+                str(cfg),
+                "--mode",
+                "peer",
+                "--connect",
+                "tcp/127.0.0.1:1",
+                "--multicast-scouting",
+                "off",
+                "--cfg",
+                "queries_default_timeout:5000",
+            ]
+        )
     )
     assert (s.mode, s.connect, s.multicast_scouting) == ("peer", ("tcp/127.0.0.1:1",), False)
     assert s.extra[-1] == ("queries_default_timeout", "5000")
@@ -71,12 +83,16 @@ def test_service_status_liveliness_and_rejects(
 ) -> None:
     got: list[Status] = []
     status_key = keys.status_key("probe")
-    sub = session.declare_subscriber(
-        status_key, lambda s: got.append(decode(s.payload.to_bytes()))  # type: ignore[arg-type]
+    _sub = session.declare_subscriber(
+        status_key,
+        lambda s: got.append(decode(s.payload.to_bytes())),  # type: ignore[arg-type]
     )
     config = ServiceConfig(name="probe", zenoh=client_settings)
     handled: list[str] = []
-    with zenoh.open(client_settings.to_config()) as svc_session, Service(svc_session, config) as svc:
+    with (
+        zenoh.open(client_settings.to_config()) as svc_session,
+        Service(svc_session, config) as svc,
+    ):
         svc.subscribe("sensor/**")
 
         def handle(key: str, payload: bytes) -> None:
@@ -90,8 +106,11 @@ def test_service_status_liveliness_and_rejects(
             pub = session.declare_publisher(keys.key(keys.GNSS_POS))
             assert wait_for(lambda: svc.counters["received"] > 0 or (pub.put(good) and False), 10)
             pub.put(b"\x01garbage")
-            pub.put(encode(GnssPos(t_ns=1, source="t", lla=(0.1, 0.2, 3.0),
-                                   sigma_ned=(1, 1, 1))).replace(b"\xa1v\x01", b"\xa1v\x07"))
+            pub.put(
+                encode(
+                    GnssPos(t_ns=1, source="t", lla=(0.1, 0.2, 3.0), sigma_ned=(1, 1, 1))
+                ).replace(b"\xa1v\x01", b"\xa1v\x07")
+            )
             assert wait_for(lambda: svc.counters["rejected"] >= 2)
             assert wait_for(lambda: any(s.counters.get("rejected", 0) >= 2 for s in got), 5)
             replies = list(session.get(status_key, timeout=5))

@@ -1,0 +1,42 @@
+"""Sensor ingest service (``vdmnav ingest`` / ``python -m services.ingest``)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from shared.service import add_service_args, main
+
+NAME = "ingest"
+
+
+def build_parser(p: argparse.ArgumentParser) -> None:
+    """Ingest-specific arguments."""
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--replay", metavar="FLIGHT", help="MCAP flight log to replay")
+    src.add_argument(
+        "--mavlink", metavar="URL", help="PX4 over MAVLink, e.g. udpin:127.0.0.1:14550"
+    )
+    p.add_argument(
+        "--speed", type=float, help="replay speed factor (1 = real time, 0 = as fast as possible)"
+    )
+    p.add_argument("--cc", choices=("log", "off"), help="replay the log's autopilot/cc (log)")
+    p.add_argument(
+        "--wait-subscribers", type=float, metavar="S", help="wait up to S s for an IMU subscriber"
+    )
+    p.add_argument("--linger", type=float, metavar="S", help="keep running S s after a replay")
+
+
+def add_parser(subparsers: Any) -> None:
+    """``vdmnav ingest``."""
+    p = subparsers.add_parser(NAME, help="sensor ingest: flight replay or PX4 over MAVLink")
+    add_service_args(p)
+    build_parser(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry of ``vdmnav ingest``."""
+    from services.ingest.service import run as run_service
+
+    return main(NAME, args, run_service)

@@ -1,0 +1,132 @@
+"""Sensor ingest service: flight replay (and PX4 over MAVLink) onto the Zenoh graph.
+
+Publishes sensors on ``sensor/*``, ``autopilot/cc/raw``, ``time/sync``, reference truth on
+``reference/truth``, GNSS always on ``reference/gnss/*`` and, outside outages, on
+``sensor/gnss/*``. Listens to ``cmd/gnss_outage``.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterable, Iterator
+
+import zenoh
+
+from services.ingest.gate import REPLAYED_SUFFIXES, OutageGate, route
+from shared import keys
+from shared.messages import GnssOutageCommand, Message
+from shared.service import Service, ServiceConfig
+
+log = logging.getLogger(__name__)
+
+Sample = tuple[str, int, Message]  # (suffix, log time [ns], message)
+
+
+class Ingest(Service):
+    """A :class:`Service` that routes samples through the outage gate."""
+
+    def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
+        super().__init__(session, config)
+        self.gate = OutageGate()
+        self.publish_cc = config.get("cc", "log") != "off"
+        self.subscribe(keys.CMD_GNSS_OUTAGE)
+        for name in ("published", "skipped", "gnss_withheld", "outages"):
+            self.counters[name] = 0
+
+    def handle(self, key: str, payload: bytes) -> None:
+        """Inbox handler: outage commands."""
+        cmd = self.decode(payload, key, GnssOutageCommand)
+        if isinstance(cmd, GnssOutageCommand):
+            try:
+                self.gate.command(cmd)
+            except ValueError as exc:
+                self.count("rejected")
+                log.warning("outage command rejected: %s", exc)
+                return
+            self.counters["outages"] = self.gate.started
+            log.info("GNSS outage %s (%.1f s)", "on" if cmd.active else "off", cmd.duration_s)
+
+    def emit(self, suffix: str, msg: Message) -> None:
+        """Publish one sample as routed by the outage gate."""
+        if suffix not in REPLAYED_SUFFIXES or (suffix == keys.CC and not self.publish_cc):
+            self.counters["skipped"] += 1
+            return
+        out = route(suffix, msg.t_ns, self.gate)
+        if suffix in (keys.GNSS_POS, keys.GNSS_VEL) and suffix not in out:
+            self.counters["gnss_withheld"] += 1
+        for s in out:
+            self.publish(s, msg)
+        self.counters["published"] += 1
+        self.metrics["outage_active"] = float(self.gate.active)
+
+    def wait_for_subscribers(self, timeout_s: float) -> bool:
+        """Wait until some subscriber matches the IMU key (at most ``timeout_s``)."""
+        pub = self.publisher(keys.IMU)
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end and not self.stop.is_set():
+            if _matching(pub):
+                return True
+            self.spin(self.handle, 0.05)
+        return bool(_matching(pub))
+
+
+def _matching(pub: zenoh.Publisher) -> bool:
+    status: object = pub.matching_status
+    return bool(getattr(status, "matching", status))
+
+
+def replay(svc: Ingest, samples: Iterable[Sample], speed: float) -> int:
+    """Publish ``samples`` paced by their log time divided by ``speed`` (``speed <= 0``: as
+    fast as the blocking publishers allow). Commands are handled while waiting. Returns the
+    number of samples read."""
+    n = 0
+    wall0 = time.monotonic()
+    log0: int | None = None
+    for suffix, log_ns, msg in samples:
+        if svc.stop.is_set():
+            break
+        if log0 is None:
+            log0 = log_ns
+        if speed > 0:
+            target = wall0 + (log_ns - log0) * 1e-9 / speed
+            while not svc.stop.is_set() and (wait := target - time.monotonic()) > 0:
+                svc.spin(svc.handle, min(wait, 0.1))
+        elif n % 50 == 0:
+            svc.spin(svc.handle, 0.0)
+        t0 = time.perf_counter()
+        svc.emit(suffix, msg)
+        svc.record_processing(time.perf_counter() - t0)
+        n += 1
+    svc.spin(svc.handle, 0.0)
+    return n
+
+
+def flight_samples(path: str) -> Iterator[Sample]:
+    """Samples of a flight log in arrival order."""
+    from shared.flightlog import read_flight
+
+    yield from read_flight(path).messages()
+
+
+def run(config: ServiceConfig, session: zenoh.Session) -> None:
+    """Run the ingest service until its source ends (replay) or the stop event."""
+    with Ingest(session, config) as svc:
+        wait_s = float(config.get("wait_subscribers", 0.0))
+        if wait_s > 0 and not svc.wait_for_subscribers(wait_s):
+            log.warning("no subscriber after %.1f s; starting anyway", wait_s)
+        source = config.get("replay")
+        mav = config.get("mavlink")
+        if source:
+            n = replay(svc, flight_samples(str(source)), float(config.get("speed", 1.0)))
+            log.info("replay of %s done: %d samples", source, n)
+            linger = float(config.get("linger", 0.0))
+            end = time.monotonic() + linger
+            while not svc.stop.is_set() and time.monotonic() < end:
+                svc.spin(svc.handle, 0.1)
+        elif mav:
+            from services.ingest.mavlink import run_mavlink
+
+            run_mavlink(svc, str(mav))
+        else:
+            raise ValueError("ingest: give --replay FLIGHT or --mavlink ENDPOINT")

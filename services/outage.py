@@ -1,0 +1,77 @@
+"""``vdmnav outage start --duration 300`` / ``vdmnav outage stop``: one Zenoh put.
+
+Payload (see ``docs/services.md``): a msgpack :class:`~shared.messages.GnssOutageCommand` on
+``vdmnav/<vehicle>/cmd/gnss_outage``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+import zenoh
+
+from shared import keys
+from shared.messages import GnssOutageCommand, encode
+from shared.service import gps_now_ns
+from shared.zenoh_session import add_zenoh_args, open_session, settings_from_args
+
+
+def outage_command(active: bool, duration_s: float = 0.0, source: str = "cli") -> GnssOutageCommand:
+    """The command message (``duration_s`` 0 = until stopped)."""
+    if duration_s < 0:
+        raise ValueError(f"outage duration must be >= 0 s, got {duration_s}")
+    return GnssOutageCommand(
+        t_ns=gps_now_ns(), source=source, active=active, duration_s=float(duration_s)
+    )
+
+
+def send(
+    session: zenoh.Session, cmd: GnssOutageCommand, vehicle: str = keys.DEFAULT_VEHICLE
+) -> None:
+    """Put one outage command, blocking under congestion."""
+    session.put(
+        keys.key(keys.CMD_GNSS_OUTAGE, vehicle),
+        encode(cmd),
+        congestion_control=zenoh.CongestionControl.BLOCK,
+    )
+
+
+def build_parser(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``vdmnav outage``."""
+    add_zenoh_args(p)
+    p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id")
+    p.add_argument(
+        "--settle", type=float, default=1.0, help="seconds to wait for routes before the put"
+    )
+    p.add_argument("action", choices=("start", "stop"))
+    p.add_argument("--duration", type=float, default=0.0, help="seconds of outage (0 = until stop)")
+
+
+def add_parser(subparsers: Any) -> None:
+    """``vdmnav outage``."""
+    p = subparsers.add_parser("outage", help="start or stop a GNSS outage (one Zenoh put)")
+    build_parser(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Open a session, put the command, close."""
+    cmd = outage_command(args.action == "start", args.duration if args.action == "start" else 0.0)
+    with open_session(settings_from_args(args)) as session:
+        time.sleep(max(args.settle, 0.0))  # let subscriptions propagate before the put
+        send(session, cmd, args.vehicle)
+    print(f"sent {cmd}")
+    return 0
+
+
+def main() -> int:
+    """``python -m services.outage``."""
+    p = argparse.ArgumentParser(prog="python -m services.outage")
+    build_parser(p)
+    return run(p.parse_args())
+
+
+if __name__ == "__main__":
+    sys.exit(main())
