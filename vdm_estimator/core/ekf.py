@@ -1,0 +1,116 @@
+"""Error-state EKF over a :class:`~vdm_estimator.core.model.PlatformModel` (VDMNav Sec. II, IV).
+
+Prediction: the nominal state is integrated with classic RK4 over one filter period with the
+command held constant (zero-order hold); the error-state covariance is propagated with
+``Phi = I + F dt + F^2 dt^2 / 2`` (F at the start of the step) and ``Qd = G Qc G^T dt``
+(``docs/estimator.md``). Update: innovation from the sensor model, chi-square gate on the
+normalised innovation squared, gain, Joseph-form covariance update, symmetrisation, retraction of
+the correction onto the nominal state and quaternion renormalisation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
+
+
+@dataclass(frozen=True)
+class UpdateResult:
+    """Outcome of one update: accepted by the gate, and the normalised innovation squared."""
+
+    accepted: bool
+    nis: float
+
+
+class EKF:
+    """The filter: nominal state ``x`` (n_x,), error covariance ``P`` (n_dx, n_dx).
+
+    All work arrays are preallocated for the platform's sizes; :meth:`set_platform` re-sizes them
+    (state reduction).
+    """
+
+    def __init__(self, platform: PlatformModel, x0: Arr, P0: Arr) -> None:
+        self.set_platform(platform, x0, P0)
+
+    def set_platform(self, platform: PlatformModel, x0: Arr, P0: Arr) -> None:
+        """Use ``platform`` from now on, starting from ``x0``, ``P0`` (copied)."""
+        check_sizes(platform, x0, P0, "EKF")
+        self.platform = platform
+        n_x, n_dx, n_w = platform.n_x, platform.n_dx, platform.n_w
+        self.x = np.array(x0, dtype=np.float64)
+        self.P = np.array(P0, dtype=np.float64)
+        self._k = np.zeros((4, n_x))
+        self._xt = np.zeros(n_x)
+        self._F = np.zeros((n_dx, n_dx))
+        self._G = np.zeros((n_dx, n_w))
+        self._I = np.eye(n_dx)
+        self._dx = np.zeros(n_dx)
+        self._x_new = np.zeros(n_x)
+
+    def _normalise_quat(self, x: Arr) -> None:
+        q = self.platform.quat
+        if q is not None:
+            nq = float(np.sqrt(x[q] @ x[q]))
+            if not np.isfinite(nq) or nq == 0.0:
+                raise FloatingPointError(f"EKF: invalid quaternion {x[q]!r}")
+            x[q] /= nq
+
+    def predict(self, u: Arr, dt: float) -> None:
+        """Propagate ``x``, ``P`` over ``dt`` [s] with command ``u`` held (VDMNav eq. (1)-(6))."""
+        pl, x, k, xt = self.platform, self.x, self._k, self._xt
+        # covariance Jacobians at the start of the step
+        pl.F(x, u, self._F)
+        pl.G(x, u, self._G)
+        # RK4 of the nominal state
+        pl.f(x, u, k[0])
+        np.multiply(k[0], 0.5 * dt, out=xt)
+        xt += x
+        pl.f(xt, u, k[1])
+        np.multiply(k[1], 0.5 * dt, out=xt)
+        xt += x
+        pl.f(xt, u, k[2])
+        np.multiply(k[2], dt, out=xt)
+        xt += x
+        pl.f(xt, u, k[3])
+        x += (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+        self._normalise_quat(x)
+        # covariance
+        Fdt = self._F * dt
+        Phi = self._I + Fdt + 0.5 * (Fdt @ Fdt)
+        Gs = self._G * np.sqrt(pl.qc * dt)
+        P = Phi @ self.P @ Phi.T
+        P += Gs @ Gs.T
+        self.P = 0.5 * (P + P.T)
+
+    def update(
+        self, sensor: SensorModel, z: Arr, R: Arr, y: Arr, H: Arr, force: bool = False
+    ) -> UpdateResult:
+        """Fuse measurement ``z`` with noise ``R`` (m, m) of ``sensor``.
+
+        ``y`` (m,) and ``H`` (m, n_dx) are caller-owned work arrays. The update is skipped when
+        the normalised innovation squared exceeds ``sensor.gate`` (unless ``force``).
+        """
+        sensor.observe(self.x, z, y, H)
+        PHt = self.P @ H.T
+        S = H @ PHt + R
+        try:
+            L = np.linalg.cholesky(S)
+        except np.linalg.LinAlgError:
+            return UpdateResult(False, float("inf"))
+        w = np.linalg.solve(L, y)
+        nis = float(w @ w)
+        if not np.isfinite(nis) or (nis > sensor.gate and not force):
+            return UpdateResult(False, nis)
+        K = np.linalg.solve(S, PHt.T).T  # (n_dx, m)
+        A = self._I - K @ H
+        P = A @ self.P @ A.T
+        P += K @ R @ K.T
+        self.P = 0.5 * (P + P.T)
+        np.dot(K, y, out=self._dx)
+        self.platform.retract(self.x, self._dx, self._x_new)
+        self.x, self._x_new = self._x_new, self.x
+        self._normalise_quat(self.x)
+        return UpdateResult(True, nis)

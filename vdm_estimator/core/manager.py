@@ -1,0 +1,278 @@
+"""Resource manager: buffers, timers, epoch scheduling and back-propagation (VDMNav Sec. IV-C/D).
+
+The filter runs on a grid of epochs ``t_k = t0 + k * period``. Each epoch it predicts from
+``t_{k-1}`` to ``t_k`` with the latest command stamped at or before ``t_{k-1}`` (zero-order hold),
+saves the prior ``(x, P)`` of epoch ``k``, then fuses the buffered samples whose stamps round to
+``t_k`` (sensors in registration order, samples in time order).
+
+A sample (or command) that arrives after the filter has passed its epoch, but within the
+retention, triggers back-propagation: the saved prior of that epoch is restored and the epochs up
+to the present are re-run from the buffers. Older samples are dropped and counted. The filter
+advances past an epoch as soon as no timer says a due sample is still within its waiting time, so
+missing data never stalls the solution.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TypeVar
+
+import numpy as np
+
+from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.history import StateHistory
+from vdm_estimator.core.model import Arr, PlatformModel, SensorModel
+from vdm_estimator.core.ringbuffer import Push, RingBuffer
+from vdm_estimator.core.timers import SensorTimer, TimerStats
+
+#: Stream name of control commands.
+COMMANDS = "cc"
+
+_V = TypeVar("_V")
+EpochCallback = Callable[[int, "ResourceManager", bool], None]
+Converter = Callable[[Arr, Arr], tuple[Arr, Arr]]
+
+
+@dataclass
+class Sample:
+    """A buffered measurement ``(z, R)``; ``fused`` once it has been counted by the gate."""
+
+    z: Arr
+    R: Arr
+    fused: bool = False
+
+
+@dataclass
+class StreamSpec:
+    """Configuration of one stream: expected period and waiting time [s]."""
+
+    period_s: float
+    wait_s: float
+
+
+@dataclass
+class _Stream:
+    sensor: SensorModel
+    timer: SensorTimer
+    buffer: RingBuffer[Sample]
+    y: Arr = field(default_factory=lambda: np.zeros(0))
+    H: Arr = field(default_factory=lambda: np.zeros((0, 0)))
+
+
+class ResourceManager:
+    """Owns the EKF, the per-stream buffers and timers, and the saved states.
+
+    Parameters
+    ----------
+    ekf
+        Filter initialised at ``t0_ns`` (epoch 0).
+    sensors
+        Sensor models with their stream specs, fused in this order.
+    commands
+        Stream spec of the control commands.
+    t0_ns, period_s, retention_s, capacity
+        Initial epoch time, filter period, retention of saved states, buffer capacity.
+    u0
+        Command used until the first command sample.
+    """
+
+    def __init__(
+        self,
+        ekf: EKF,
+        sensors: list[tuple[SensorModel, StreamSpec]],
+        commands: StreamSpec,
+        t0_ns: int,
+        period_s: float,
+        retention_s: float,
+        capacity: int,
+        u0: Arr,
+    ) -> None:
+        if period_s <= 0 or retention_s < period_s:
+            raise ValueError(
+                f"ResourceManager: need 0 < period_s <= retention_s, got {period_s}, {retention_s}"
+            )
+        self.ekf = ekf
+        self.t0_ns = int(t0_ns)
+        self.period_ns = round(period_s * 1e9)
+        self.dt = self.period_ns * 1e-9
+        self.retention_ns = round(retention_s * 1e9)
+        self._half = self.period_ns // 2
+        self.k = 0
+        self.u0 = np.array(u0, dtype=np.float64)
+        self.lock = threading.RLock()
+        self.history = StateHistory(
+            self.retention_ns // self.period_ns + 2, ekf.platform.n_x, ekf.platform.n_dx
+        )
+        self.history.save(0, ekf.x, ekf.P)
+        self.streams: dict[str, _Stream] = {}
+        for sensor, spec in sensors:
+            self.streams[sensor.name] = _Stream(
+                sensor, self._timer(sensor.name, spec), RingBuffer(capacity)
+            )
+        self._cmd_timer = self._timer(COMMANDS, commands)
+        self._cmd_vals: RingBuffer[Arr] = RingBuffer(capacity)
+        self._rebind(ekf.platform)
+        self._rollback: int | None = None
+        self.n_rollbacks = 0
+        self.n_replayed_epochs = 0
+        self.on_epoch: EpochCallback | None = None
+
+    def _timer(self, name: str, spec: StreamSpec) -> SensorTimer:
+        return SensorTimer(name, round(spec.period_s * 1e9), round(spec.wait_s * 1e9))
+
+    def _rebind(self, platform: PlatformModel) -> None:
+        for s in self.streams.values():
+            s.sensor.bind(platform)
+            s.y = np.zeros(s.sensor.dim)
+            s.H = np.zeros((s.sensor.dim, platform.n_dx))
+
+    # ----------------------------------------------------------------- time helpers
+    @property
+    def t_ns(self) -> int:
+        """GPS time of the filter's current epoch [ns]."""
+        return self.t0_ns + self.k * self.period_ns
+
+    def epoch_of(self, t_ns: int) -> int:
+        """Epoch whose time is nearest to ``t_ns``."""
+        return (t_ns - self.t0_ns + self._half) // self.period_ns
+
+    def stats(self) -> dict[str, TimerStats]:
+        """Counters of every stream (sensors and ``cc``)."""
+        out = {name: s.timer.stats for name, s in self.streams.items()}
+        out[COMMANDS] = self._cmd_timer.stats
+        return out
+
+    # ----------------------------------------------------------------- input
+    def push_measurement(self, name: str, t_ns: int, z: Arr, R: Arr) -> Push:
+        """Buffer a measurement of stream ``name`` stamped ``t_ns``."""
+        with self.lock:
+            s = self.streams.get(name)
+            if s is None:
+                raise KeyError(
+                    f"ResourceManager: unknown stream {name!r}; known: {sorted(self.streams)}"
+                )
+            return self._accept(s.timer, s.buffer, t_ns, self.epoch_of(t_ns), Sample(z, R))
+
+    def push_command(self, t_ns: int, u: Arr) -> Push:
+        """Buffer a control command stamped ``t_ns`` (GPS time)."""
+        with self.lock:
+            # a command at t_c is first used by the prediction that starts at the epoch >= t_c
+            e = max(0, -((self.t0_ns - t_ns) // self.period_ns))  # ceil((t - t0) / period)
+            u_arr = np.array(u, dtype=np.float64)
+            # no prediction has used it yet when e == k: only e < k needs back-propagation
+            return self._accept(self._cmd_timer, self._cmd_vals, t_ns, e, u_arr, late_if_before=1)
+
+    def _accept(
+        self,
+        timer: SensorTimer,
+        buf: RingBuffer[_V],
+        t_ns: int,
+        e: int,
+        v: _V,
+        late_if_before: int = 0,
+    ) -> Push:
+        st = timer.stats
+        k_min = self.history.k_min if self.history.k_min is not None else 0
+        if e <= self.k and e < k_min:
+            st.too_old += 1
+            return Push.TOO_OLD
+        res = buf.push(t_ns, v)
+        if res is Push.DUPLICATE:
+            st.duplicate += 1
+            return res
+        if res is Push.TOO_OLD:
+            st.too_old += 1
+            return res
+        if res is Push.OUT_OF_ORDER:
+            st.out_of_order += 1
+        timer.on_sample(t_ns)
+        if e <= self.k - late_if_before:
+            st.late += 1
+            self._rollback = e if self._rollback is None else min(self._rollback, e)
+        return res
+
+    # ----------------------------------------------------------------- processing
+    def step(self, now_ns: int) -> int:
+        """Advance the filter as far as ``now_ns`` and the timers allow; returns epochs run."""
+        with self.lock:
+            if self._rollback is not None:
+                self._back_propagate(self._rollback)
+                self._rollback = None
+            n = 0
+            while True:
+                j = self.k + 1
+                t_j = self.t0_ns + j * self.period_ns
+                if t_j > now_ns:
+                    break
+                due = t_j + self.period_ns - self._half
+                if any(s.timer.must_wait(due, now_ns) for s in self.streams.values()):
+                    break
+                if self._cmd_timer.must_wait(t_j - self.period_ns + 1, now_ns):
+                    break
+                self._epoch(j, replay=False)
+                n += 1
+            self._trim()
+            return n
+
+    def _command(self, t_ns: int) -> Arr:
+        last = self._cmd_vals.latest_at_or_before(t_ns)
+        return self.u0 if last is None else last[1]
+
+    def _epoch(self, j: int, replay: bool) -> None:
+        ekf = self.ekf
+        ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
+        self.k = j
+        self.history.save(j, ekf.x, ekf.P)
+        self._fuse(j)
+        if self.on_epoch is not None:
+            self.on_epoch(j, self, replay)
+
+    def _fuse(self, j: int) -> None:
+        lo = self.t0_ns + j * self.period_ns - self._half
+        for s in self.streams.values():
+            for _, smp in s.buffer.between(lo, lo + self.period_ns):
+                r = self.ekf.update(s.sensor, smp.z, smp.R, s.y, s.H)
+                if not smp.fused:
+                    smp.fused = True
+                    if r.accepted:
+                        s.timer.stats.accepted += 1
+                    else:
+                        s.timer.stats.rejected += 1
+
+    def _back_propagate(self, e: int) -> None:
+        k_now = self.k
+        k_min = self.history.k_min if self.history.k_min is not None else 0
+        e = max(e, k_min)
+        if e > k_now:
+            return
+        self.history.restore(e, self.ekf.x, self.ekf.P)
+        self.k = e
+        self._fuse(e)
+        if self.on_epoch is not None:
+            self.on_epoch(e, self, True)
+        self.n_rollbacks += 1
+        for j in range(e + 1, k_now + 1):
+            self._epoch(j, replay=True)
+            self.n_replayed_epochs += 1
+
+    def _trim(self) -> None:
+        t_old = self.t_ns - self.retention_ns - 2 * self.period_ns
+        for s in self.streams.values():
+            s.buffer.drop_older_than(t_old)
+        # keep the command in force at t_old
+        last = self._cmd_vals.latest_at_or_before(t_old)
+        if last is not None:
+            self._cmd_vals.drop_older_than(last[0])
+
+    # ----------------------------------------------------------------- state reduction
+    def switch_platform(self, platform: PlatformModel, convert: Converter) -> None:
+        """Change the state layout (VDMNav Sec. IV-D): in a critical section, convert the current
+        and every saved state with ``convert(x, P) -> (x', P')``, re-size the filter and the
+        saved-state buffers, and re-bind every sensor to ``platform``."""
+        with self.lock:
+            x, P = convert(self.ekf.x, self.ekf.P)
+            self.ekf.set_platform(platform, x, P)
+            self.history.rebuild(platform.n_x, platform.n_dx, convert)
+            self._rebind(platform)
