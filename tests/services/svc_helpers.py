@@ -47,3 +47,20 @@ def wait_for(pred: object, timeout_s: float = 10.0, period_s: float = 0.05) -> b
             return True
         time.sleep(period_s)
     return bool(pred())
+
+
+def query_status(session: object, service: str) -> object:
+    """The status a service's queryable returns now (a Status message), or None."""
+    from shared import keys
+    from shared.messages import decode
+
+    for reply in session.get(keys.status_key(service), timeout=2):  # type: ignore[attr-defined]
+        if reply.ok is not None:
+            return decode(reply.ok.payload.to_bytes())
+    return None
+
+
+def matching(pub: object) -> bool:
+    """Whether a publisher has matching subscribers."""
+    status = pub.matching_status  # type: ignore[attr-defined]
+    return bool(getattr(status, "matching", status))
