@@ -123,3 +123,23 @@ def lla_to_ned_many(lla: Vec, lla_ref: Vec) -> Vec:
     )
     d = r_e - lla_to_ecef(lla_ref)
     return np.asarray(d @ _r_ne(float(lla_ref[0]), float(lla_ref[1])).T)
+
+
+def ecef_to_lla_many(r_e: Vec) -> Vec:
+    """Vectorised :func:`ecef_to_lla` for (N, 3) ECEF positions."""
+    x, y, z = r_e[:, 0], r_e[:, 1], r_e[:, 2]
+    lon = np.arctan2(y, x)
+    p = np.hypot(x, y)
+    lat = np.arctan2(z, p * (1.0 - E2))
+    h = np.zeros_like(p)
+    for _ in range(6):
+        n = A / np.sqrt(1.0 - E2 * np.sin(lat) ** 2)
+        h = p / np.cos(lat) - n
+        lat = np.arctan2(z, p * (1.0 - E2 * n / (n + h)))
+    return np.stack([lat, lon, h], axis=1)
+
+
+def ned_to_lla_many(ned: Vec, lla_ref: Vec) -> Vec:
+    """Vectorised :func:`ned_to_lla` for (N, 3) NED offsets from one reference point."""
+    r_e = lla_to_ecef(lla_ref)[None, :] + ned @ _r_ne(float(lla_ref[0]), float(lla_ref[1]))
+    return ecef_to_lla_many(r_e)

@@ -45,7 +45,7 @@ def test_lla_ecef_ned_round_trips() -> None:
         assert np.allclose(back, lla, atol=1e-10 * np.array([1, 1, 1e7]))
         ned = rng.normal(0, 2000, 3)
         assert np.allclose(earth.lla_to_ned(earth.ned_to_lla(ned, lla), lla), ned, atol=1e-6)
-        many = earth.lla_to_ned_many(np.stack([earth.ned_to_lla(ned, lla)] * 2), lla)
+        many = earth.lla_to_ned_many(earth.ned_to_lla_many(np.stack([ned] * 2), lla), lla)
         assert np.allclose(many, ned, atol=1e-6)
 
 

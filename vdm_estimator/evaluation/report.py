@@ -1,0 +1,79 @@
+"""Evaluate solutions over every outage of a flight: the JSON object and the markdown table.
+
+JSON (fixed interface, issue "Evaluation and reports"):
+``{"flight": .., "outages": [{"start_s": .., "duration_s": .., "methods": {"vdm": {"rms_h_m": ..,
+"max_h_m": .., "end_h_m": .., "rms_v_m": .., "reconverge_s": ..}, "ins": {..},
+"dead_reckoning": {..}, "wind_floor": {..}}}]}``
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from vdm_estimator.evaluation.floor import wind_floor_trajectory
+from vdm_estimator.evaluation.metrics import NS, outage_metrics
+from vdm_estimator.evaluation.trajectory import Trajectory
+
+#: Display order and labels of the methods.
+METHOD_LABELS: dict[str, str] = {
+    "vdm": "VDM",
+    "vdm_full": "VDM full state",
+    "vdm_airspeed": "VDM + airspeed",
+    "ins": "inertial coasting",
+    "dead_reckoning": "wind-relative DR",
+    "wind_floor": "wind floor",
+}
+NAV_METHODS = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning")
+
+
+def evaluate(
+    flight: str,
+    reference: Trajectory,
+    solutions: Mapping[str, Trajectory],
+    outages: Sequence[tuple[float, float]],
+    t0_ns: int,
+) -> dict[str, Any]:
+    """Metrics for every outage and method present, plus the wind floor when truth allows."""
+    out: list[dict[str, Any]] = []
+    for start_s, duration_s in outages:
+        t_a = t0_ns + int(round(start_s * NS))
+        t_b = t_a + int(round(duration_s * NS))
+        methods: dict[str, Any] = {}
+        for name in list(NAV_METHODS) + sorted(set(solutions) - set(NAV_METHODS)):
+            if name not in solutions or name == "giinav":
+                continue
+            methods[name] = outage_metrics(solutions[name], reference, t_a, t_b).as_dict()
+        if reference.wind_n is not None:
+            floor = wind_floor_trajectory(reference, t_a, t_b)
+            m = outage_metrics(floor, reference, t_a, t_b).as_dict()
+            m["reconverge_s"] = None  # the oracle exists only during the outage
+            methods["wind_floor"] = m
+        out.append({"start_s": start_s, "duration_s": duration_s, "methods": methods})
+    return {"flight": flight, "outages": out}
+
+
+def _fmt(v: Any) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return f"{v:.1f}"
+
+
+def markdown_table(result: Mapping[str, Any]) -> str:
+    """One row per outage and method: RMS / max / end horizontal, RMS vertical, reconvergence."""
+    lines = [
+        f"Flight `{result['flight']}`",
+        "",
+        "| outage | method | RMS h [m] | max h [m] | end h [m] | RMS v [m] | reconverge [s] |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for o in result["outages"]:
+        label = f"{o['start_s'] / 60:.1f} min + {o['duration_s'] / 60:.1f} min"
+        for name, m in o["methods"].items():
+            lines.append(
+                f"| {label} | {METHOD_LABELS.get(name, name)} | {_fmt(m['rms_h_m'])} | "
+                f"{_fmt(m['max_h_m'])} | {_fmt(m['end_h_m'])} | {_fmt(m['rms_v_m'])} | "
+                f"{_fmt(m['reconverge_s'])} |"
+            )
+    return "\n".join(lines)
