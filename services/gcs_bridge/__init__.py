@@ -1,0 +1,37 @@
+"""GCS bridge (``vdmnav gcs_bridge`` / ``python -m services.gcs_bridge``)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from shared.service import add_service_args, main
+
+NAME = "gcs_bridge"
+
+
+def build_parser(p: argparse.ArgumentParser) -> None:
+    """GCS-bridge arguments."""
+    p.add_argument("--rrd", help="save the rerun recording to this .rrd file")
+    p.add_argument("--serve-port", dest="serve_port", type=int, help="serve rerun gRPC on a port")
+    p.add_argument("--web", action="store_true", default=None, help="also serve the web viewer")
+    p.add_argument("--frame", choices=("ned", "enu"), help="local frame (default ned)")
+    p.add_argument(
+        "--qgc", metavar="URL", help="MAVLink to QGroundControl, e.g. udpout:127.0.0.1:14550"
+    )
+    p.add_argument("--qgc-sysid", dest="qgc_sysid", type=int, help="system id of the VDM vehicle")
+
+
+def add_parser(subparsers: Any) -> None:
+    """``vdmnav gcs_bridge``."""
+    p = subparsers.add_parser(NAME, help="ground side: rerun (and QGroundControl) bridge")
+    add_service_args(p)
+    build_parser(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry of ``vdmnav gcs_bridge``."""
+    from services.gcs_bridge.service import run as run_service
+
+    return main(NAME, args, run_service)

@@ -1,0 +1,132 @@
+"""GCS bridge (ground side): navigation solutions and reference into rerun, optionally QGC.
+
+Subscribes ``nav/vdm``, ``nav/giinav``, ``reference/truth``, ``reference/gnss/pos`` and
+``cmd/gnss_outage``. See :mod:`services.gcs_bridge.rerun_log` for the entities and
+:mod:`services.gcs_bridge.qgc` for the MAVLink side.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+import zenoh
+
+from services.gcs_bridge.rerun_log import RerunLog
+from services.gcs_bridge.track import ReferenceTrack, SolutionTrack, to_frame
+from shared import keys
+from shared.messages import GnssOutageCommand, GnssPos, Message, NavSolution, Reference
+from shared.service import Service, ServiceConfig
+
+log = logging.getLogger(__name__)
+
+NAV_SOURCES = {keys.NAV_VDM: "vdm", keys.NAV_GIINAV: "giinav"}
+SUBSCRIBED = (*NAV_SOURCES, keys.REFERENCE_TRUTH, keys.REFERENCE_GNSS_POS, keys.CMD_GNSS_OUTAGE)
+
+
+class GcsBridge(Service):
+    """Streams what it receives into rerun; forwards the VDM solution to QGC when enabled."""
+
+    def __init__(
+        self, session: zenoh.Session, config: ServiceConfig, out: RerunLog, qgc: Any = None
+    ) -> None:
+        super().__init__(session, config)
+        self.out = out
+        self.qgc = qgc
+        self.frame = str(config.get("frame", "ned"))
+        self.ref = ReferenceTrack()
+        self.tracks = {name: SolutionTrack() for name in NAV_SOURCES.values()}
+        self.t0_ns: int | None = None
+        for suffix in SUBSCRIBED:
+            self.subscribe(suffix)
+        self.counters.update(logged=0, reference=0)
+
+    def _t(self, t_ns: int) -> float:
+        return 0.0 if self.t0_ns is None else (t_ns - self.t0_ns) * 1e-9
+
+    def handle(self, key: str, payload: bytes) -> None:
+        """Inbox handler."""
+        msg = self.decode(payload, key)
+        if msg is None:
+            return
+        suffix = keys.suffix_of(key)
+        if isinstance(msg, NavSolution) and suffix in NAV_SOURCES:
+            self.on_nav(NAV_SOURCES[suffix], msg)
+        elif isinstance(msg, Reference):
+            self.on_reference(msg)
+        elif isinstance(msg, GnssPos):
+            if self.ref.origin is not None:
+                p = to_frame(self._ned(msg.lla), self.frame)
+                self.out.position("gnss", self._t(msg.t_ns), p)
+        elif isinstance(msg, GnssOutageCommand):
+            self.out.scalar("status/outage", self._t(self.ref.latest_ns), float(msg.active))
+        else:
+            self._unexpected(key, msg)
+
+    def _unexpected(self, key: str, msg: Message) -> None:
+        self.count("rejected")
+        log.warning("unexpected %s on %s", msg.KIND, key)
+
+    def _ned(self, lla: tuple[float, float, float]) -> np.ndarray:
+        from shared.earth import lla_to_ned
+
+        assert self.ref.origin is not None
+        return lla_to_ned(np.asarray(lla, dtype=float), self.ref.origin)
+
+    def on_reference(self, msg: Reference) -> None:
+        """Log the reference point and flush solutions waiting for it."""
+        if self.t0_ns is None:
+            self.t0_ns = msg.t_ns
+        p = self.ref.add(msg.t_ns, np.asarray(msg.lla, dtype=float))
+        self.counters["reference"] += 1
+        self.out.position("reference", self._t(msg.t_ns), to_frame(p, self.frame))
+        for name, track in self.tracks.items():
+            self._log_errors(name, track.flush(self.ref))
+
+    def on_nav(self, name: str, msg: NavSolution) -> None:
+        """Queue a solution; log the ones with a reference; forward VDM to QGC."""
+        sig = float(np.hypot(msg.sigma_pos_ned[0], msg.sigma_pos_ned[1]))
+        errors = self.tracks[name].add(msg.t_ns, np.asarray(msg.lla, dtype=float), self.ref, sig)
+        self._log_errors(name, errors)
+        if name == "vdm" and self.qgc is not None:
+            self.qgc.send_solution(msg)
+
+    def _log_errors(self, name: str, errors: list[Any]) -> None:
+        for e in errors:
+            t = self._t(e.t_ns)
+            self.out.position(name, t, to_frame(e.ned, self.frame))
+            self.out.scalar(f"error/{name}/horizontal", t, e.horizontal_m)
+            self.out.scalar(f"error/{name}/sigma_h", t, e.sigma_h_m)
+            self.counters["logged"] += 1
+        self.counters["dropped"] = sum(t.dropped for t in self.tracks.values())
+
+    def tick(self) -> None:
+        """Between spins: QGC traffic (heartbeats, incoming commands)."""
+        if self.qgc is not None:
+            self.qgc.poll(self)
+
+
+def run(config: ServiceConfig, session: zenoh.Session) -> None:
+    """Run until the stop event; the ``.rrd`` is completed on the way out."""
+    rrd = config.get("rrd")
+    port = config.get("serve_port")
+    out = RerunLog(rrd, int(port) if port is not None else None, str(config.get("frame", "ned")))
+    if out.uri:
+        log.info("rerun viewer: rerun %s", out.uri)
+        if config.get("web"):
+            import rerun as rr
+
+            rr.serve_web_viewer(open_browser=False, connect_to=out.uri)
+    qgc = None
+    if config.get("qgc"):
+        from services.gcs_bridge.qgc import QgcLink
+
+        qgc = QgcLink(str(config.get("qgc")), int(config.get("qgc_sysid", 42)))
+    try:
+        with GcsBridge(session, config, out, qgc) as svc:
+            svc.run_forever(svc.handle, svc.tick)
+    finally:
+        out.close()
+        if qgc is not None:
+            qgc.close()

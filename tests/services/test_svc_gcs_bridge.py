@@ -1,0 +1,98 @@
+"""GCS bridge as a subprocess: solutions and reference in, a real .rrd read back with RrdReader."""
+
+from __future__ import annotations
+
+from datetime import timedelta
+from pathlib import Path
+
+import numpy as np
+import zenoh
+from rerun.chunk import RrdReader
+from svc_helpers import matching, spawn_service, stop_service, wait_for
+from synth import T0
+
+from services.gcs_bridge.track import ReferenceTrack, SolutionTrack
+from shared import keys
+from shared.earth import ned_to_lla
+from shared.messages import NavSolution, Reference, encode
+
+ORIGIN = np.array([0.8, 0.1, 300.0])
+N = 50
+
+
+def lla(ned: list[float]) -> tuple[float, float, float]:
+    """LLA of a NED offset from the test origin."""
+    v = ned_to_lla(np.array(ned, dtype=float), ORIGIN)
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def nav(t: int, ned: list[float], source: str) -> NavSolution:
+    """A navigation solution at a NED point."""
+    z = (0.0, 0.0, 0.0)
+    return NavSolution(
+        t, source, lla(ned), z, (1.0, 0.0, 0.0, 0.0), (2.0, 2.0, 3.0), z, z, z, 30, "nav"
+    )
+
+
+def ref(t: int, ned: list[float]) -> Reference:
+    """A reference sample at a NED point."""
+    z = (0.0, 0.0, 0.0)
+    return Reference(t, "truth", lla(ned), (20.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), z, z, (0.5,))
+
+
+def test_track_interpolates_and_waits() -> None:
+    r = ReferenceTrack()
+    s = SolutionTrack()
+    assert s.add(T0 + 5, ORIGIN, r) == []  # no reference yet: pending
+    r.add(T0, ORIGIN)
+    r.add(T0 + 10, np.array(lla([10.0, 0.0, 0.0])))
+    errs = s.flush(r)
+    assert len(errs) == 1 and abs(errs[0].horizontal_m - 5.0) < 1e-3  # ref at t0+5 is 5 m N
+
+
+def test_bridge_writes_rrd(session: zenoh.Session, router_endpoint: str, tmp_path: Path) -> None:
+    rrd = tmp_path / "flight.rrd"
+    proc = spawn_service("gcs_bridge", router_endpoint, "--rrd", str(rrd), "--frame", "enu")
+    try:
+        pubs = {
+            s: session.declare_publisher(
+                keys.key(s), congestion_control=zenoh.CongestionControl.BLOCK
+            )
+            for s in (keys.REFERENCE_TRUTH, keys.NAV_VDM, keys.NAV_GIINAV)
+        }
+        assert wait_for(lambda: all(matching(p) for p in pubs.values()), 20)
+        pubs[keys.NAV_VDM].put(b"\x92\x01\x02")  # corrupt: counted, not fatal
+        for i in range(N):
+            t = T0 + i * 100_000_000
+            pubs[keys.REFERENCE_TRUTH].put(encode(ref(t, [2.0 * i, 0.0, -50.0])))
+            pubs[keys.NAV_VDM].put(encode(nav(t, [2.0 * i + 3.0, 0.0, -50.0], "vdm")))
+            pubs[keys.NAV_GIINAV].put(encode(nav(t, [2.0 * i, 4.0, -50.0], "giinav")))
+        # let the bridge drain its inbox before stopping it
+        wait_for(lambda: False, 1.0)
+    finally:
+        rc, err = stop_service(proc)
+    assert rc == 0, err
+    rows: dict[str, int] = {}
+    values: dict[str, list[float]] = {}
+    vdm_points: list[tuple[timedelta, list[float]]] = []
+    for chunk in RrdReader(rrd).stream():
+        rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
+        batch = chunk.to_record_batch()
+        if "Scalars:scalars" in batch.schema.names:
+            col = batch.column("Scalars:scalars").to_pylist()
+            values.setdefault(chunk.entity_path, []).extend(v[0] for v in col)
+        if chunk.entity_path == "/world/vdm":
+            times = batch.column("flight_time").to_pylist()
+            pts = [p[0] for p in batch.column("Points3D:positions").to_pylist()]
+            vdm_points.extend(zip(times, pts, strict=True))
+    pos = np.array([p for _, p in sorted(vdm_points, key=lambda tp: tp[0])])  # by flight_time
+    # ENU about the first reference sample: E = 0, N = 2 i + 3, U = 0
+    assert np.allclose(pos[:, 0], 0.0, atol=0.01) and np.allclose(pos[:, 2], 0.0, atol=0.01)
+    assert np.allclose(pos[:, 1], 2.0 * np.arange(N) + 3.0, atol=0.01)
+    assert rows["/world/reference"] == N
+    assert rows["/world/vdm"] == N and rows["/world/giinav"] == N
+    assert np.allclose(values["/error/vdm/horizontal"], 3.0, atol=0.01)
+    assert np.allclose(values["/error/giinav/horizontal"], 4.0, atol=0.01)
+    assert np.allclose(values["/error/vdm/sigma_h"], np.hypot(2.0, 2.0))
+    assert "rejected payload #1" in err
+    assert len(RrdReader(rrd).blueprints()) == 1
