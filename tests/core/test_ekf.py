@@ -23,7 +23,7 @@ def test_update_equals_kalman_and_stays_symmetric_pd() -> None:
     s = ToyPos()
     s.bind(ekf.platform)
     z, R = np.array([1.0]), np.array([[0.25]])
-    res = ekf.update(s, z, R, np.zeros(1), np.zeros((1, 3)))
+    res = ekf.update(s, z, R, np.zeros(1), np.zeros(1), np.zeros((1, 3)))
     H = np.array([[1.0, 0, 0]])
     K = P0 @ H.T / (4.0 + 0.25)
     assert res.accepted and res.nis == pytest.approx(1.0 / 4.25)
@@ -37,7 +37,9 @@ def test_gate_and_size_errors() -> None:
     ekf = EKF(ToyPlatform(), np.zeros(3), np.eye(3))
     s = ToyPos()
     s.bind(ekf.platform)
-    res = ekf.update(s, np.array([100.0]), np.array([[0.25]]), np.zeros(1), np.zeros((1, 3)))
+    res = ekf.update(
+        s, np.array([100.0]), np.array([[0.25]]), np.zeros(1), np.zeros(1), np.zeros((1, 3))
+    )
     assert not res.accepted and res.nis > s.gate
     assert np.all(ekf.x == 0.0)
     with pytest.raises(ValueError, match="covariance has shape"):

@@ -85,7 +85,7 @@ class ToyPos:
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:
         return np.array([float(msg)]), np.array([[0.25]])
 
-    def observe(self, x: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
+    def observe(self, x: Arr, u: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
         H_out[:] = 0.0
         H_out[0, 0] = 1.0
         y_out[0] = z[0] - x[0]
@@ -104,7 +104,7 @@ class ToyVel:
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:
         return np.array([float(msg)]), np.array([[0.01]])
 
-    def observe(self, x: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
+    def observe(self, x: Arr, u: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
         H_out[:] = 0.0
         H_out[0, 1] = 1.0
         if self.platform.reduced:

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vdm_estimator.core.kernels import joseph_update
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
 
 
@@ -86,30 +87,17 @@ class EKF:
         self.P = 0.5 * (P + P.T)
 
     def update(
-        self, sensor: SensorModel, z: Arr, R: Arr, y: Arr, H: Arr, force: bool = False
+        self, sensor: SensorModel, z: Arr, R: Arr, u: Arr, y: Arr, H: Arr, force: bool = False
     ) -> UpdateResult:
-        """Fuse measurement ``z`` with noise ``R`` (m, m) of ``sensor``.
+        """Fuse measurement ``z`` with noise ``R`` (m, m) of ``sensor`` (command ``u`` in force).
 
         ``y`` (m,) and ``H`` (m, n_dx) are caller-owned work arrays. The update is skipped when
         the normalised innovation squared exceeds ``sensor.gate`` (unless ``force``).
         """
-        sensor.observe(self.x, z, y, H)
-        PHt = self.P @ H.T
-        S = H @ PHt + R
-        try:
-            L = np.linalg.cholesky(S)
-        except np.linalg.LinAlgError:
-            return UpdateResult(False, float("inf"))
-        w = np.linalg.solve(L, y)
-        nis = float(w @ w)
-        if not np.isfinite(nis) or (nis > sensor.gate and not force):
+        sensor.observe(self.x, u, z, y, H)
+        ok, nis = joseph_update(self.P, H, R, y, float(sensor.gate), force, self._dx)
+        if not ok:
             return UpdateResult(False, nis)
-        K = np.linalg.solve(S, PHt.T).T  # (n_dx, m)
-        A = self._I - K @ H
-        P = A @ self.P @ A.T
-        P += K @ R @ K.T
-        self.P = 0.5 * (P + P.T)
-        np.dot(K, y, out=self._dx)
         self.platform.retract(self.x, self._dx, self._x_new)
         self.x, self._x_new = self._x_new, self.x
         self._normalise_quat(self.x)

@@ -15,6 +15,7 @@ missing data never stalls the solution.
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TypeVar
@@ -33,6 +34,7 @@ COMMANDS = "cc"
 _V = TypeVar("_V")
 EpochCallback = Callable[[int, "ResourceManager", bool], None]
 Converter = Callable[[Arr, Arr], tuple[Arr, Arr]]
+SwitchFactory = Callable[[Arr], tuple[PlatformModel, Converter]]
 
 
 @dataclass
@@ -118,6 +120,8 @@ class ResourceManager:
         self.n_rollbacks = 0
         self.n_replayed_epochs = 0
         self.on_epoch: EpochCallback | None = None
+        self._switch: tuple[int, SwitchFactory] | None = None
+        self.switch_log: list[tuple[int, float]] = []  # (epoch, wall seconds) of each switch
 
     def _timer(self, name: str, spec: StreamSpec) -> SensorTimer:
         return SensorTimer(name, round(spec.period_s * 1e9), round(spec.wait_s * 1e9))
@@ -213,6 +217,10 @@ class ResourceManager:
                     break
                 self._epoch(j, replay=False)
                 n += 1
+                if self._switch is not None and self.t_ns >= self._switch[0]:
+                    factory = self._switch[1]
+                    self._switch = None
+                    self.switch_now(factory)
             self._trim()
             return n
 
@@ -231,9 +239,10 @@ class ResourceManager:
 
     def _fuse(self, j: int) -> None:
         lo = self.t0_ns + j * self.period_ns - self._half
+        u = self._command(self.t0_ns + j * self.period_ns)
         for s in self.streams.values():
             for _, smp in s.buffer.between(lo, lo + self.period_ns):
-                r = self.ekf.update(s.sensor, smp.z, smp.R, s.y, s.H)
+                r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
                 if not smp.fused:
                     smp.fused = True
                     if r.accepted:
@@ -267,6 +276,18 @@ class ResourceManager:
             self._cmd_vals.drop_older_than(last[0])
 
     # ----------------------------------------------------------------- state reduction
+    def schedule_switch(self, at_ns: int, factory: SwitchFactory) -> None:
+        """Switch layouts (:meth:`switch_now`) after the first epoch at or after ``at_ns``."""
+        self._switch = (int(at_ns), factory)
+
+    def switch_now(self, factory: SwitchFactory) -> None:
+        """Switch now to ``factory(x) -> (platform, converter)`` (e.g. on command)."""
+        with self.lock:
+            t0 = time.perf_counter()
+            platform, convert = factory(self.ekf.x)
+            self.switch_platform(platform, convert)
+            self.switch_log.append((self.k, time.perf_counter() - t0))
+
     def switch_platform(self, platform: PlatformModel, convert: Converter) -> None:
         """Change the state layout (VDMNav Sec. IV-D): in a critical section, convert the current
         and every saved state with ``convert(x, P) -> (x', P')``, re-size the filter and the

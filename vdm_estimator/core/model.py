@@ -73,9 +73,14 @@ class SensorModel(Protocol):
         Chi-square threshold on the normalised innovation squared (m degrees of freedom).
     """
 
-    name: str
-    dim: int
-    gate: float
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def dim(self) -> int: ...
+
+    @property
+    def gate(self) -> float: ...
 
     def bind(self, platform: PlatformModel) -> None:
         """Attach to a platform layout (called at start and after a state reduction)."""
@@ -83,9 +88,9 @@ class SensorModel(Protocol):
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:
         """``(z, R)`` of a message: measurement (m,) and noise covariance (m, m)."""
 
-    def observe(self, x: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
-        """Innovation ``y = z - h(x)`` (m,) and its Jacobian ``H`` (m, n_dx) w.r.t. the error
-        state, both in the units of ``R``."""
+    def observe(self, x: Arr, u: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
+        """Innovation ``y = z - h(x, u)`` (m,) and its Jacobian ``H`` (m, n_dx) w.r.t. the error
+        state, both in the units of ``R``; ``u`` is the command in force."""
 
 
 def check_sizes(platform: PlatformModel, x: Arr, P: Arr, where: str) -> None:

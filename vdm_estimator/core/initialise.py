@@ -1,0 +1,96 @@
+"""In-air initialisation of the VDM filter from a conventional solution (VDMNav Sec. IV, Init).
+
+Sources of each block (``docs/estimator.md``):
+
+- position, velocity, attitude, IMU biases and their joint 15x15 covariance: the conventional
+  (GiiNav) solution, error ordering ``[dp_NED, dv_n, dtheta_b, db_f, db_w]``;
+- body rate: latest gyro sample minus the gyro bias (zero without one), sigma ``init.omega_sigma``;
+- actuators: equilibrium of eq. (5) with the latest commands, ``a = gain u + offset``, sigma 10 %
+  of the command range ``|gain|`` (plus the offset for a zero gain);
+- coefficients (full layout): the platform's a-priori values and sigmas;
+- wind: the conventional filter's wind estimate if it has one; else from an airspeed sample,
+  ``w_n = v_n - R_nb [TAS, 0, 0]`` with sigma ``init.wind_sigma``; else zero with that sigma.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from shared.rotations import quat_to_dcm
+from vdm_estimator.core.model import Arr
+from vdm_estimator.platforms.base import VdmPlatform, actuator_steady_state
+
+
+class ConventionalState(Protocol):
+    """What the initialiser reads (``giinav.VdmInitialState`` has these fields)."""
+
+    t_ns: int
+    lla: Arr
+    v_n: Arr
+    q_nb: Arr
+    bias_f: Arr
+    bias_w: Arr
+    covariance: Arr
+    wind_n: Arr | None
+    wind_cov: Arr | None
+
+
+_NAV_BLOCKS = (("pos", 0), ("vel", 3), ("att", 6), ("bias_f", 9), ("bias_w", 12))
+
+
+def initial_state(
+    platform: VdmPlatform,
+    nav: ConventionalState,
+    u: Arr,
+    omega_b: Arr | None = None,
+    tas: float | None = None,
+) -> tuple[Arr, Arr]:
+    """Initial nominal state (n_x,) and error covariance (n_dx, n_dx) of ``platform``.
+
+    ``u`` is the latest command (n_u,), ``omega_b`` the latest gyro sample [rad/s] and ``tas`` a
+    true-airspeed sample [m/s] (both optional).
+    """
+    L, cfg = platform.layout, platform.cfg
+    P_nav = np.asarray(nav.covariance, dtype=np.float64)
+    if P_nav.shape != (15, 15) or not np.all(np.isfinite(P_nav)):
+        raise ValueError(
+            f"initial_state: conventional covariance must be finite 15x15, got {P_nav.shape}"
+        )
+    if np.shape(u) != (platform.n_u,):
+        raise ValueError(f"initial_state: command has shape {np.shape(u)}, need ({platform.n_u},)")
+    x = np.zeros(platform.n_x)
+    P = np.zeros((platform.n_dx, platform.n_dx))
+    q = np.asarray(nav.q_nb, dtype=np.float64)
+    x[L.sx("pos")] = nav.lla
+    x[L.sx("vel")] = nav.v_n
+    x[L.sx("quat")] = q / np.linalg.norm(q)
+    x[L.sx("bias_f")] = nav.bias_f
+    x[L.sx("bias_w")] = nav.bias_w
+    # joint covariance of the conventional blocks, cross terms included
+    for bi, oi in _NAV_BLOCKS:
+        for bj, oj in _NAV_BLOCKS:
+            P[L.sdx(bi), L.sdx(bj)] = P_nav[oi : oi + 3, oj : oj + 3]
+    ws = cfg.filter.init_omega_sigma
+    if omega_b is not None:
+        x[L.sx("omega")] = np.asarray(omega_b, dtype=np.float64) - np.asarray(nav.bias_w)
+    P[L.sdx("omega"), L.sdx("omega")] = np.eye(3) * ws * ws
+    x[L.sx("act")] = actuator_steady_state(cfg, u)
+    act_sig = np.array([0.1 * (abs(a.gain) + abs(a.offset)) for a in cfg.actuators])
+    P[L.sdx("act"), L.sdx("act")] = np.diag(act_sig**2)
+    if not platform.reduced:
+        prior = {c.name: c for c in cfg.coefficients}
+        names = platform.model.coef_names
+        x[L.sx("coef")] = [prior[n].value for n in names]
+        P[L.sdx("coef"), L.sdx("coef")] = np.diag([prior[n].sigma ** 2 for n in names])
+    wsig = cfg.filter.init_wind_sigma
+    if nav.wind_n is not None:
+        x[L.sx("wind")] = nav.wind_n
+        wc = nav.wind_cov if nav.wind_cov is not None else np.eye(3) * wsig * wsig
+        P[L.sdx("wind"), L.sdx("wind")] = wc
+    else:
+        if tas is not None:
+            x[L.sx("wind")] = np.asarray(nav.v_n) - quat_to_dcm(x[L.sx("quat")]) @ [tas, 0.0, 0.0]
+        P[L.sdx("wind"), L.sdx("wind")] = np.eye(3) * wsig * wsig
+    return x, 0.5 * (P + P.T)

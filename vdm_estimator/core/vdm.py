@@ -1,0 +1,73 @@
+"""Assembly of the VDM filter: platform, sensors, initial state, resource manager, reduction.
+
+This is what the estimator service and the offline runner both call (same code path).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vdm_estimator.config import PlatformConfig
+from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.initialise import ConventionalState, initial_state
+from vdm_estimator.core.manager import Converter, ResourceManager, StreamSpec, SwitchFactory
+from vdm_estimator.core.model import Arr, PlatformModel
+from vdm_estimator.layout import load_model
+from vdm_estimator.platforms import load_platform
+from vdm_estimator.platforms.base import VdmPlatform
+from vdm_estimator.platforms.reduction import reduce_platform
+from vdm_estimator.sensors import build_sensors
+
+#: Expected command period and waiting time when the configuration does not name them [s].
+COMMAND_SPEC = StreamSpec(period_s=0.02, wait_s=0.0)
+
+
+def make_reducer(full: VdmPlatform) -> SwitchFactory:
+    """Switch factory ``x -> (reduced platform, converter)`` for ``full`` (the reduced generated
+    model is loaded, and its functions compiled, now rather than inside the critical section)."""
+    model = load_model(full.name, "reduced")
+    warm = type(full)(model, full.cfg, overrides=full.coefficient_estimates(np.zeros(full.n_x)))
+    xr = np.zeros(warm.n_x)
+    xr[warm.layout.sx("quat")] = [1.0, 0.0, 0.0, 0.0]
+    out = np.zeros(warm.n_x)
+    warm.retract(xr, np.zeros(warm.n_dx), out)
+
+    def factory(x: Arr) -> tuple[PlatformModel, Converter]:
+        return reduce_platform(full, x, model)
+
+    return factory
+
+
+def build_vdm(
+    cfg: PlatformConfig,
+    nav: ConventionalState,
+    u0: Arr,
+    omega_b: Arr | None = None,
+    tas: float | None = None,
+    sensors: tuple[str, ...] | None = None,
+    reduce_after_s: float | None = None,
+    command_spec: StreamSpec = COMMAND_SPEC,
+) -> ResourceManager:
+    """A running VDM filter initialised at ``nav.t_ns`` (epoch 0) in the full layout.
+
+    The switch to the reduced layout is scheduled ``reduce_after_s`` (default: the config's
+    ``filter.reduce_after_s``; negative: never) after initialisation.
+    """
+    full = load_platform(cfg, reduced=False)
+    x0, P0 = initial_state(full, nav, u0, omega_b, tas)
+    f = cfg.filter
+    sens = build_sensors(cfg, sensors)
+    rm = ResourceManager(
+        EKF(full, x0, P0),
+        [(s, s.spec) for s in sens],
+        command_spec,
+        t0_ns=nav.t_ns,
+        period_s=f.period_s,
+        retention_s=f.retention_s,
+        capacity=f.buffer_capacity,
+        u0=u0,
+    )
+    after = f.reduce_after_s if reduce_after_s is None else reduce_after_s
+    if after >= 0:
+        rm.schedule_switch(nav.t_ns + round(after * 1e9), make_reducer(full))
+    return rm

@@ -1,0 +1,28 @@
+"""IMU sensor (VDMNav eq. (17)-(18)): specific force and angular rate at the IMU, with biases.
+
+In the VDM filter the IMU is an observation (the prediction is driven by the commands).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from shared.messages import ImuSample
+from vdm_estimator.core.model import Arr
+from vdm_estimator.sensors.base import GeneratedSensor
+
+
+class Imu(GeneratedSensor):
+    """z = [f_b (m/s^2), omega_b (rad/s)]; R = diag(sigma_f^2 x3, sigma_w^2 x3)."""
+
+    name = "imu"
+    dim = 6
+    message = ImuSample
+
+    def measurement(self, msg: Any) -> tuple[Arr, Arr]:
+        """(z, R) of an :class:`ImuSample`."""
+        self.check(msg)
+        s = np.concatenate([self.noise("sigma_f", 3), self.noise("sigma_w", 3)])
+        return np.array([*msg.f_b, *msg.omega_b], dtype=np.float64), np.diag(s * s)
