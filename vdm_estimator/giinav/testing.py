@@ -23,6 +23,8 @@ from scipy.integrate import solve_ivp
 from shared import earth
 from shared.rotations import dcm_to_quat, euler_from_quat
 from vdm_estimator.giinav._kernels import gravity_k, radii_k
+from vdm_estimator.giinav.baselines import SensorEvent
+from vdm_estimator.giinav.config import ImuNoise
 
 Arr = npt.NDArray[np.float64]
 G0 = 9.80665
@@ -221,3 +223,70 @@ def generate(
     t_ns = t0_ns + np.round(t * 1e9).astype(np.int64)
     return Truth(t_ns, lla, v, q, eul, f_b, om_b, gi, g_lla, g_v, tas, lever,
                  np.asarray(profile.wind_n, float))
+
+
+@dataclass(frozen=True)
+class SensorSim:
+    """Sensor error settings for :func:`sensor_events` (IMU errors from an ImuNoise)."""
+
+    gnss_pos_sigma: tuple[float, float, float] = (1.0, 1.0, 2.0)
+    gnss_vel_sigma: float = 0.05
+    gnss_latency_s: float = 0.0
+    airspeed_rate_hz: float = 10.0
+    airspeed_sigma: float = 0.3
+    seed: int = 0
+
+
+def imu_errors(truth: Truth, imu: ImuNoise, rng: np.random.Generator) -> tuple[Arr, Arr, Arr, Arr]:
+    """Noisy IMU (f_b, omega_b) and the true biases (K,3) each: turn-on + Gauss-Markov + white."""
+    k = truth.f_b.shape[0]
+    dt = (truth.t_ns[1] - truth.t_ns[0]) * 1e-9
+    ba = rng.normal(0.0, imu.accel_bias_init_sigma, 3) + _gm(rng, k, dt, imu.accel_bias_sigma,
+                                                             imu.accel_bias_tau)
+    bg = rng.normal(0.0, imu.gyro_bias_init_sigma, 3) + _gm(rng, k, dt, imu.gyro_bias_sigma,
+                                                            imu.gyro_bias_tau)
+    f = truth.f_b + ba + rng.normal(0.0, imu.vrw / math.sqrt(dt), (k, 3))
+    w = truth.omega_b + bg + rng.normal(0.0, imu.arw / math.sqrt(dt), (k, 3))
+    return f, w, ba, bg
+
+
+def _gm(rng: np.random.Generator, k: int, dt: float, sigma: float, tau: float) -> Arr:
+    """First-order Gauss-Markov sequences (k, 3), stationary sigma, time constant tau [s]."""
+    if tau <= 0 or sigma == 0:
+        return np.zeros((k, 3))
+    a = math.exp(-dt / tau)
+    e = rng.normal(0.0, sigma * math.sqrt(1 - a * a), (k, 3))
+    out = np.empty((k, 3))
+    out[0] = rng.normal(0.0, sigma, 3)
+    for i in range(1, k):
+        out[i] = a * out[i - 1] + e[i]
+    return out
+
+
+def sensor_events(truth: Truth, imu: ImuNoise, sim: SensorSim) -> tuple[list[SensorEvent], Arr, Arr]:
+    """Time-ordered events (IMU, GNSS pos/vel with latency, airspeed) and true biases (ba, bg)."""
+    rng = np.random.default_rng(sim.seed)
+    f, w, ba, bg = imu_errors(truth, imu, rng)
+    ev: list[tuple[int, int, SensorEvent]] = []
+    for k in range(f.shape[0]):
+        t = int(truth.t_ns[k + 1])
+        ev.append((t, 0, SensorEvent(t, "imu", f[k], w[k])))
+    sp = np.asarray(sim.gnss_pos_sigma)
+    lat_ns = int(round(sim.gnss_latency_s * 1e9))
+    for j, k in enumerate(truth.gnss_idx):
+        t = int(truth.t_ns[k])
+        lla = truth.gnss_lla[j].copy()
+        M, N = earth.radii(float(lla[0]))
+        e = rng.normal(0.0, 1.0, 3) * sp
+        lla += np.array([e[0] / (M + lla[2]), e[1] / ((N + lla[2]) * math.cos(lla[0])), -e[2]])
+        v = truth.gnss_v_n[j] + rng.normal(0.0, sim.gnss_vel_sigma, 3)
+        ev.append((t + lat_ns, 1, SensorEvent(t, "gnss_pos", lla, sp.copy())))
+        ev.append((t + lat_ns, 2, SensorEvent(t, "gnss_vel", v, np.full(3, sim.gnss_vel_sigma))))
+    if sim.airspeed_rate_hz > 0:
+        step = max(1, int(round(1e9 / sim.airspeed_rate_hz / (truth.t_ns[1] - truth.t_ns[0]))))
+        for k in range(step, truth.t_ns.size, step):
+            t = int(truth.t_ns[k])
+            tas = truth.tas[k] + rng.normal(0.0, sim.airspeed_sigma)
+            ev.append((t, 3, SensorEvent(t, "airspeed", np.array([tas]))))
+    ev.sort(key=lambda e: (e[0], e[1]))
+    return [e[2] for e in ev], ba, bg

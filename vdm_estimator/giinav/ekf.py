@@ -1,0 +1,239 @@
+"""INS/GNSS error-state EKF (15 states, or 18 with wind) with delayed-measurement fusion.
+
+Error state ``[dp_NED (m), dv_n (m/s), dtheta_b (rad), db_a (m/s^2), db_g (rad/s), (dw_n)]``,
+body-frame attitude error ``q = q_hat (x) Exp(dtheta)`` (``docs/conventions.md``).
+Covariance propagation: the transition ``Phi`` is accumulated at the IMU rate and folded into
+``P = Phi (P + Q dT/2) Phi^T + Q dT/2`` every ``fold_every`` samples and before each update.
+Updates: chi-square gate on the NIS, Joseph form, symmetrised.
+Delayed measurements (stamped up to ``max_delay_s`` in the past) are fused at their own time: the
+filter is restored to the last snapshot not later than the stamp, re-propagated with buffered IMU
+samples to the stamp, updated, and re-propagated to the current time.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.stats import chi2
+
+from shared import earth
+from shared.rotations import quat_exp, quat_mult, quat_normalize
+from vdm_estimator.giinav import _kernels as K
+from vdm_estimator.giinav.config import GiiNavConfig
+
+Arr = npt.NDArray[np.float64]
+# A measurement model: state vector, error-state size, dt_off [s] -> (y, H, R)
+Model = Callable[[Arr, int, float], tuple[Arr, Arr, Arr]]
+
+
+@dataclass
+class _Snap:
+    t_ns: int
+    x: Arr
+    P: Arr
+
+
+@dataclass
+class FusionStats:
+    """Accepted / rejected (gated) / too-old counters of one measurement kind."""
+
+    accepted: int = 0
+    rejected: int = 0
+    too_old: int = 0
+
+
+class InsEkf:
+    """Error-state INS EKF. Call :meth:`initialise`, then :meth:`predict` per IMU sample."""
+
+    def __init__(self, config: GiiNavConfig) -> None:
+        self.cfg = config
+        self.n = 18 if config.wind_states else 15
+        self.x = np.zeros(K.NX)
+        self.P = np.eye(self.n)
+        self.phi = np.eye(self.n)
+        self.t_ns = 0
+        self.initialised = False
+        self.stats: dict[str, FusionStats] = {}
+        self._acc_dt = 0.0
+        self._since_fold = 0
+        self._imu: deque[tuple[int, Arr]] = deque()
+        self._snaps: deque[_Snap] = deque()
+        self._gates: dict[int, float] = {}
+        self.last_nis = 0.0
+        self._half_dt_ns = 5_000_000
+        self._tau_a = config.imu.accel_bias_tau
+        self._tau_g = config.imu.gyro_bias_tau
+        self._qc = self._build_qc()
+
+    def _build_qc(self) -> Arr:
+        imu = self.cfg.imu
+        qa, qg = imu.bias_psd()
+        d = [imu.vrw**2] * 3
+        q = [0.0] * 3 + d + [imu.arw**2] * 3 + [qa] * 3 + [qg] * 3
+        if self.n == 18:
+            q += [self.cfg.wind_rw**2] * 2 + [self.cfg.wind_rw_down**2]
+        return np.array(q)
+
+    def initialise(
+        self, t_ns: int, lla: Arr, v_n: Arr, q_nb: Arr, P0: Arr,
+        b_a: Arr | None = None, b_g: Arr | None = None, w_n: Arr | None = None,
+    ) -> None:
+        """Set the nominal state at ``t_ns`` and the error covariance ``P0`` (n, n)."""
+        P0 = np.asarray(P0, float)
+        if P0.shape != (self.n, self.n) or not np.all(np.isfinite(P0)):
+            raise ValueError(f"InsEkf.initialise: P0 must be finite ({self.n}, {self.n})")
+        self.x[:] = 0.0
+        self.x[K.POS : K.POS + 3] = lla
+        self.x[K.VEL : K.VEL + 3] = v_n
+        self.x[K.QUAT : K.QUAT + 4] = quat_normalize(np.asarray(q_nb, float))
+        for sl, val in ((K.BA, b_a), (K.BG, b_g), (K.WIND, w_n)):
+            if val is not None:
+                self.x[sl : sl + 3] = val
+        self.P = 0.5 * (P0 + P0.T)
+        self.phi = np.eye(self.n)
+        self.t_ns = int(t_ns)
+        self._acc_dt, self._since_fold = 0.0, 0
+        self._imu.clear()
+        self._snaps.clear()
+        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy()))
+        self.initialised = True
+
+    # -- propagation --------------------------------------------------------------------------
+    def predict(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
+        """Propagate with one IMU sample (interval averages [m/s^2], [rad/s], stamped at end)."""
+        row = np.empty(7)
+        row[1:4] = f_b
+        row[4:7] = omega_b
+        self.predict_row(int(t_ns), row)
+
+    def predict_row(self, t_ns: int, row: Arr) -> None:
+        """As :meth:`predict` with ``row = [_, f_b(3), omega_b(3)]`` (row[0] is overwritten)."""
+        dt = (t_ns - self.t_ns) * 1e-9
+        if not 0.0 < dt < 1.0:
+            raise ValueError(f"InsEkf.predict: IMU time step {dt} s at t_ns={t_ns} not in (0, 1)")
+        row[0] = dt
+        step = K.propagate_k(self.x, self.phi, row[None, :], self._tau_a, self._tau_g, True)
+        if not math.isfinite(step):
+            raise ValueError(f"InsEkf.predict: non-finite IMU sample {row[1:7]} at t_ns={t_ns}")
+        self._acc_dt += step
+        self._half_dt_ns = (t_ns - self.t_ns) // 2
+        self._imu.append((t_ns, row))
+        self._since_fold += 1
+        self.t_ns = t_ns
+        if self._since_fold >= self.cfg.fold_every:
+            self.fold()
+            self._snapshot()
+            self._trim()
+
+    def _run(self, rows: Arr) -> None:
+        self._acc_dt += K.propagate_k(self.x, self.phi, rows, self._tau_a, self._tau_g, True)
+        self._since_fold += rows.shape[0]
+
+    def fold(self) -> None:
+        """Fold the accumulated transition into P (trapezoidal process noise)."""
+        if self._since_fold == 0:
+            return
+        half_q = np.diag(self._qc * (0.5 * self._acc_dt))
+        P = self.phi @ (self.P + half_q) @ self.phi.T + half_q
+        self.P = 0.5 * (P + P.T)
+        self.phi = np.eye(self.n)
+        self._acc_dt, self._since_fold = 0.0, 0
+
+    def _snapshot(self) -> None:
+        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy()))
+
+    def _trim(self) -> None:
+        keep_ns = int((self.cfg.max_delay_s + 0.2) * 1e9)
+        while len(self._snaps) > 1 and self._snaps[1].t_ns < self.t_ns - keep_ns:
+            self._snaps.popleft()
+        t_first = self._snaps[0].t_ns
+        while self._imu and self._imu[0][0] <= t_first:
+            self._imu.popleft()
+
+    # -- update -------------------------------------------------------------------------------
+    def _gate(self, m: int) -> float:
+        if m not in self._gates:
+            self._gates[m] = float(chi2.ppf(self.cfg.gate_prob, m))
+        return self._gates[m]
+
+    def fuse(self, name: str, t_meas_ns: int, model: Model) -> bool:
+        """Fuse a measurement stamped ``t_meas_ns``; returns True if accepted by the gate."""
+        st = self.stats.setdefault(name, FusionStats())
+        half_dt_ns = self._half_dt_ns
+        if t_meas_ns >= self.t_ns - half_dt_ns:
+            self.fold()
+            ok = self._update(model, (t_meas_ns - self.t_ns) * 1e-9)
+        else:
+            ok_delayed = self._fuse_delayed(t_meas_ns, model)
+            if ok_delayed is None:
+                st.too_old += 1
+                return False
+            ok = ok_delayed
+        if ok:
+            st.accepted += 1
+        else:
+            st.rejected += 1
+        return ok
+
+    def _fuse_delayed(self, t_m: int, model: Model) -> bool | None:
+        t_now = self.t_ns
+        if not self._snaps or self._snaps[0].t_ns > t_m:
+            return None  # older than the kept history
+        while self._snaps[-1].t_ns > t_m:
+            self._snaps.pop()
+        snap = self._snaps[-1]
+        self.x, self.P = snap.x.copy(), snap.P.copy()
+        self.phi = np.eye(self.n)
+        self._acc_dt, self._since_fold = 0.0, 0
+        rows_before = [r for (t, r) in self._imu if snap.t_ns < t <= t_m + self._half_dt_ns]
+        rows_after = [r for (t, r) in self._imu if t > t_m + self._half_dt_ns]
+        t_epoch = snap.t_ns
+        if rows_before:
+            self._run(np.array(rows_before))
+            t_epoch = max(t for (t, _r) in self._imu if t <= t_m + self._half_dt_ns)
+        self.fold()
+        self.t_ns = t_epoch
+        ok = self._update(model, (t_m - t_epoch) * 1e-9)
+        self._snapshot()
+        if rows_after:
+            self._run(np.array(rows_after))
+        self.t_ns = t_now
+        self.fold()
+        self._snapshot()
+        return ok
+
+    def _update(self, model: Model, dt_off: float) -> bool:
+        y, H, R = model(self.x, self.n, dt_off)
+        try:
+            ok, nis, dx = K.joseph_update_k(self.P, H, R, y, self._gate(y.size))
+        except Exception:  # singular innovation covariance
+            return False
+        self.last_nis = nis
+        if ok:
+            self.inject(dx)
+        return ok
+
+    def inject(self, dx: Arr) -> None:
+        """Add an error-state correction ``dx`` (n,) to the nominal state."""
+        x = self.x
+        lat, h = float(x[K.POS]), float(x[K.POS + 2])
+        M, N = earth.radii(lat)
+        x[K.POS] += dx[0] / (M + h)
+        x[K.POS + 1] += dx[1] / ((N + h) * math.cos(lat))
+        x[K.POS + 2] -= dx[2]
+        x[K.VEL : K.VEL + 3] += dx[3:6]
+        x[K.QUAT : K.QUAT + 4] = quat_normalize(quat_mult(x[K.QUAT : K.QUAT + 4], quat_exp(dx[6:9])))
+        x[K.BA : K.BA + 3] += dx[9:12]
+        x[K.BG : K.BG + 3] += dx[12:15]
+        if self.n == 18:
+            x[K.WIND : K.WIND + 3] += dx[15:18]
+
+    def covariance(self) -> Arr:
+        """Error covariance at the current time (propagated, not folded), shape (n, n)."""
+        half_q = np.diag(self._qc * (0.5 * self._acc_dt))
+        return np.asarray(self.phi @ (self.P + half_q) @ self.phi.T + half_q)

@@ -1,0 +1,236 @@
+"""GiiNav: conventional INS/GNSS navigator with in-air alignment (library entry point).
+
+Units/frames (``docs/conventions.md``): time ``t_ns`` int GPS ns; ``lla`` [rad, rad, m]
+(ellipsoidal height); ``v_n`` [m/s] NED; ``q_nb`` scalar-first Hamilton, body FRD -> NED;
+``f_b`` [m/s^2], ``omega_b`` [rad/s] IMU interval averages stamped at the interval end;
+``bias_f`` [m/s^2], ``bias_w`` [rad/s]; covariance of the error state
+``[dp_NED (m), dv_n, dtheta_b (rad), db_a, db_g, (dw_n)]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from shared import earth
+from shared.rotations import quat_to_dcm
+from vdm_estimator.giinav import _kernels as K
+from vdm_estimator.giinav import measurements as meas
+from vdm_estimator.giinav.align import InAirAligner
+from vdm_estimator.giinav.config import GiiNavConfig
+from vdm_estimator.giinav.ekf import FusionStats, InsEkf
+
+Arr = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class GiiNavSolution:
+    """Navigation solution at ``t_ns``; ``covariance`` (n, n) of the error state (n = 15/18)."""
+
+    t_ns: int
+    lla: Arr
+    v_n: Arr
+    q_nb: Arr
+    bias_f: Arr
+    bias_w: Arr
+    covariance: Arr
+    aligned: bool
+    wind_n: Arr | None = None
+
+
+@dataclass(frozen=True)
+class VdmInitialState:
+    """What the VDM filter needs to start: state and 15x15 covariance (same error ordering)."""
+
+    t_ns: int
+    lla: Arr
+    v_n: Arr
+    q_nb: Arr
+    bias_f: Arr
+    bias_w: Arr
+    covariance: Arr
+    wind_n: Arr | None = None
+    wind_cov: Arr | None = None
+
+
+def _check_vec(name: str, v: Arr, size: int) -> Arr:
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.size != size or not np.all(np.isfinite(a)):
+        raise ValueError(f"GiiNav.{name}: expected {size} finite values, got {v!r}")
+    return a
+
+
+class GiiNav:
+    """INS/GNSS navigator: aligns in the air, then runs the error-state EKF."""
+
+    def __init__(self, config: GiiNavConfig | None = None) -> None:
+        self.cfg = config or GiiNavConfig()
+        self.ekf = InsEkf(self.cfg)
+        self.aligner = InAirAligner()
+        self.gnss_enabled = True
+        self.suppressed = 0
+        self._lever = np.asarray(self.cfg.lever_gnss, float)
+        self._last_pos: tuple[int, Arr, Arr] | None = None
+        self._last_vel: tuple[int, Arr] | None = None
+        self._t_ns = 0
+        self._airborne_since: int | None = None
+
+    @property
+    def aligned(self) -> bool:
+        """True once the EKF runs (alignment handed over or explicit initialisation)."""
+        return self.ekf.initialised
+
+    @property
+    def stats(self) -> dict[str, FusionStats]:
+        """Accepted/rejected counters per measurement kind."""
+        return self.ekf.stats
+
+    def initialise(self, t_ns: int, lla: Arr, v_n: Arr, q_nb: Arr, P0: Arr | None = None,
+                   w_n: Arr | None = None) -> None:
+        """Skip alignment: start the EKF from a known state (``P0`` default from config)."""
+        P = self._default_p0(np.asarray(q_nb, float), self.cfg.init_yaw_sigma, 2.0, 0.3)
+        self.ekf.initialise(t_ns, lla, v_n, q_nb, P if P0 is None else P0, w_n=w_n)
+        self._t_ns = int(t_ns)
+
+    def _default_p0(self, q_nb: Arr, yaw_sigma: float, pos_sigma: float, vel_sigma: float) -> Arr:
+        n, imu = self.ekf.n, self.cfg.imu
+        P = np.zeros((n, n))
+        P[0:3, 0:3] = np.eye(3) * pos_sigma**2
+        P[3:6, 3:6] = np.eye(3) * vel_sigma**2
+        R = quat_to_dcm(q_nb)
+        att_n = np.diag([self.cfg.init_att_sigma**2] * 2 + [yaw_sigma**2])
+        P[6:9, 6:9] = R.T @ att_n @ R
+        P[9:12, 9:12] = np.eye(3) * imu.accel_bias_init_sigma**2
+        P[12:15, 12:15] = np.eye(3) * imu.gyro_bias_init_sigma**2
+        if n == 18:
+            P[15:18, 15:18] = np.diag([self.cfg.wind_init_sigma**2] * 2 + [0.5**2])
+        return P
+
+    def set_gnss_enabled(self, enabled: bool) -> None:
+        """Suppress (False) or allow (True) GNSS fusion (outage simulation / coasting)."""
+        self.gnss_enabled = bool(enabled)
+
+    # -- sensors ------------------------------------------------------------------------------
+    def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
+        """IMU sample: ``f_b`` (3,) [m/s^2], ``omega_b`` (3,) [rad/s], interval averages."""
+        t_ns = int(t_ns)
+        if t_ns <= self._t_ns:
+            raise ValueError(f"GiiNav.process_imu: t_ns {t_ns} not after {self._t_ns}")
+        row = np.empty(7)
+        try:
+            row[1:4] = f_b
+            row[4:7] = omega_b
+        except ValueError as exc:
+            raise ValueError(f"GiiNav.process_imu: f_b/omega_b must be 3-vectors ({exc})") from exc
+        if self.ekf.initialised:
+            self.ekf.predict_row(t_ns, row)
+            if self.ekf._since_fold == 0:
+                self._update_airborne(t_ns)
+        else:
+            if not math.isfinite(row[1:7].sum()):
+                raise ValueError(f"GiiNav.process_imu: non-finite sample at t_ns={t_ns}")
+            self.aligner.process_imu(t_ns, row[1:4].copy(), row[4:7].copy())
+        self._t_ns = t_ns
+
+    def process_gnss_pos(self, t_ns: int, lla: Arr, sigma_ned: Arr) -> bool:
+        """GNSS antenna position [rad, rad, m], 1-sigma NED (3,) [m]. Returns True if fused."""
+        lla_a = _check_vec("process_gnss_pos lla", lla, 3)
+        sig = _check_vec("process_gnss_pos sigma_ned", sigma_ned, 3)
+        self._last_pos = (int(t_ns), lla_a, sig)
+        if not self.ekf.initialised:
+            return False
+        if not self.gnss_enabled:
+            self.suppressed += 1
+            return False
+        lever = self._lever
+        return self.ekf.fuse(
+            "gnss_pos", int(t_ns), lambda x, n, dto: meas.gnss_position(x, n, lla_a, sig, lever, dto)
+        )
+
+    def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: Arr | float) -> bool:
+        """GNSS antenna velocity NED [m/s], 1-sigma scalar or (3,) [m/s]. True if fused."""
+        v = _check_vec("process_gnss_vel v_n", v_n, 3)
+        sig = np.broadcast_to(np.asarray(sigma, float), (3,)).copy()
+        self._last_vel = (int(t_ns), v)
+        if not self.ekf.initialised:
+            self.aligner.process_gnss_vel(int(t_ns), v, float(sig.max()))
+            if self.aligner.aligned and self._last_pos is not None:
+                self._hand_over()
+            return False
+        if not self.gnss_enabled:
+            self.suppressed += 1
+            return False
+        lever = self._lever
+        return self.ekf.fuse(
+            "gnss_vel", int(t_ns), lambda x, n, dto: meas.gnss_velocity(x, n, v, sig, lever)
+        )
+
+    def process_airspeed(self, t_ns: int, tas: float) -> bool:
+        """Pitot true airspeed along body x [m/s] + synthetic zero sideslip (wind states only)."""
+        if not math.isfinite(tas):
+            raise ValueError(f"GiiNav.process_airspeed: tas must be finite, got {tas!r}")
+        if not (self.ekf.initialised and self.cfg.wind_states) or tas < 5.0:
+            return False
+        cfg = self.cfg
+        return self.ekf.fuse(
+            "airspeed", int(t_ns),
+            lambda x, n, dto: meas.airspeed_and_sideslip(
+                x, n, float(tas), cfg.airspeed_sigma, cfg.sideslip_sigma),
+        )
+
+    def _hand_over(self) -> None:
+        assert self._last_pos is not None and self._last_vel is not None
+        t_p, lla_p, sig_p = self._last_pos
+        t_v, v = self._last_vel
+        q = self.aligner.q_nb()
+        _, yaw_sd = self.aligner.yaw()
+        R = quat_to_dcm(q)
+        lat, h = float(lla_p[0]), float(lla_p[2])
+        off_n = -(R @ self._lever) + v * (self._t_ns - t_p) * 1e-9
+        lla = lla_p + earth.d_inv(lat, h) * off_n
+        P0 = self._default_p0(q, max(yaw_sd, math.radians(1.0)), float(sig_p.max()) + 0.5, 0.5)
+        self.ekf.initialise(self._t_ns, lla, v, q, P0)
+
+    # -- outputs ------------------------------------------------------------------------------
+    def solution(self) -> GiiNavSolution:
+        """Current solution (before alignment: AHRS attitude, last GNSS fix, ``aligned=False``)."""
+        if self.ekf.initialised:
+            x = self.ekf.x
+            return GiiNavSolution(
+                self.ekf.t_ns, x[K.POS : K.POS + 3].copy(), x[K.VEL : K.VEL + 3].copy(),
+                x[K.QUAT : K.QUAT + 4].copy(), x[K.BA : K.BA + 3].copy(),
+                x[K.BG : K.BG + 3].copy(), self.ekf.covariance(), True,
+                x[K.WIND : K.WIND + 3].copy() if self.cfg.wind_states else None,
+            )
+        lla = self._last_pos[1] if self._last_pos else np.full(3, np.nan)
+        v = self._last_vel[1] if self._last_vel else np.full(3, np.nan)
+        q = self.aligner.q_nb() if self.aligner.ahrs.q is not None else np.array([1.0, 0, 0, 0])
+        n = self.ekf.n
+        return GiiNavSolution(self._t_ns, lla.copy(), v.copy(), q, np.zeros(3), np.zeros(3),
+                              np.diag(np.full(n, np.inf)), False)
+
+    def _update_airborne(self, t_ns: int) -> None:
+        ok = float(np.linalg.norm(self.ekf.x[K.VEL : K.VEL + 3])) > self.cfg.airborne_speed
+        if not ok:
+            self._airborne_since = None
+        elif self._airborne_since is None:
+            self._airborne_since = t_ns
+
+    def ready_for_vdm(self) -> bool:
+        """Event rule: aligned and speed > ``airborne_speed`` for ``airborne_hold_s`` seconds."""
+        return self._airborne_since is not None and (
+            self._t_ns - self._airborne_since >= int(self.cfg.airborne_hold_s * 1e9))
+
+    def initial_state_for_vdm(self) -> VdmInitialState:
+        """Position, velocity, attitude, biases and their 15x15 covariance (+ wind if estimated)."""
+        if not self.ekf.initialised:
+            raise RuntimeError("GiiNav.initial_state_for_vdm: not aligned yet")
+        s = self.solution()
+        P = s.covariance
+        return VdmInitialState(
+            s.t_ns, s.lla, s.v_n, s.q_nb, s.bias_f, s.bias_w, P[0:15, 0:15].copy(), s.wind_n,
+            P[15:18, 15:18].copy() if P.shape[0] == 18 else None,
+        )
