@@ -1,5 +1,9 @@
-"""Benchmark (not a test): write/read a 30-minute-like flight. Run: .venv/bin/python tests/flightlog/bench_flightlog.py [N_IMU]"""
+"""Benchmark (not a test): write/read a 30-minute-like flight.
 
+Run: .venv/bin/python tests/flightlog/bench_flightlog.py [N_IMU]
+"""
+
+import os
 import sys
 import time
 
@@ -57,8 +61,6 @@ with FlightLogWriter(PATH, info) as w:
     for s, x, lt in others:
         w.write(s, x, lt)
 print("write %.2f s" % (time.perf_counter() - t))
-import os
-
 print("size MB", os.path.getsize(PATH) / 1e6)
 t = time.perf_counter()
 log = read_flight(PATH)
