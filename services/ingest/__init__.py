@@ -24,6 +24,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--wait-subscribers", type=float, metavar="S", help="wait up to S s for an IMU subscriber"
     )
+    p.add_argument("--clock", choices=("system_time", "timesync"), help="MAVLink clock-pair source")
+    p.add_argument(
+        "--servo-map", dest="servo_map", help="MAVLink outputs, e.g. 3:throttle,1:surface,2:surface"
+    )
+    p.add_argument("--mav-sysid", dest="mav_sysid", type=int, help="our MAVLink system id")
     p.add_argument("--linger", type=float, metavar="S", help="keep running S s after a replay")
 
 

@@ -1,0 +1,125 @@
+"""PX4 MAVLink messages -> VDMNav messages (pure conversions, no I/O).
+
+Autopilot stamps (``time_usec`` / ``time_boot_ms``) are autopilot time; sensors are re-stamped
+in GPS time with a :class:`~services.time_sync.rls.ClockModel` fed by the same clock pairs
+that ingest publishes on ``time/sync``. Conventions: HIGHRES_IMU / SCALED_IMU accelerations
+are specific force in body FRD (m/s^2; SCALED_IMU in milli-g), rates rad/s (SCALED_IMU
+mrad/s); GPS_RAW_INT gives lat/lon [degE7], height [mm] (ellipsoidal when ``alt_ellipsoid`` is
+set, else MSL), horizontal speed and course only (vertical velocity published as 0 with a
+5 m/s sigma); servo PWM is normalised as throttle ``(pwm-1000)/1000`` and surfaces
+``(pwm-1500)/500``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from shared.messages import GnssPos, GnssVel, ImuSample
+
+GPS_MINUS_UTC_NS = 18 * 1_000_000_000
+MILLI_G = 9.80665e-3
+UNIX_EPOCH_US_MIN = 10**15  # anything larger is a UNIX-epoch stamp, not time since boot
+SOURCE = "px4"
+
+# TP2 (conventional) on PX4's default fixed-wing outputs: 1 aileron, 2 elevator, 3 throttle,
+# 4 rudder. Entries: (1-based channel, "throttle" | "surface"); order = the platform's u.
+DEFAULT_SERVO_MAP: tuple[tuple[int, str], ...] = (
+    (3, "throttle"),
+    (1, "surface"),
+    (2, "surface"),
+    (4, "surface"),
+)
+
+
+def parse_servo_map(text: str) -> tuple[tuple[int, str], ...]:
+    """``"3:throttle,1:surface,..."`` -> servo map (order = command vector order)."""
+    out = []
+    for item in text.split(","):
+        ch, _, kind = item.partition(":")
+        if not ch.strip().isdigit() or kind not in ("throttle", "surface"):
+            raise ValueError(f"servo map entry {item!r}: expected CHANNEL:throttle|surface")
+        if not 1 <= int(ch) <= 16:
+            raise ValueError(f"servo map entry {item!r}: channel must be 1..16")
+        out.append((int(ch), kind))
+    return tuple(out)
+
+
+def normalise_pwm(pwm: float, kind: str) -> float:
+    """PWM [us] -> throttle in [0, 1] or surface in [-1, 1] (clipped)."""
+    if kind == "throttle":
+        return min(max((pwm - 1000.0) / 1000.0, 0.0), 1.0)
+    return min(max((pwm - 1500.0) / 500.0, -1.0), 1.0)
+
+
+def servo_u(msg: Any, servo_map: tuple[tuple[int, str], ...]) -> tuple[float, ...]:
+    """Command vector from SERVO_OUTPUT_RAW."""
+    return tuple(normalise_pwm(float(getattr(msg, f"servo{ch}_raw")), k) for ch, k in servo_map)
+
+
+def actuator_u(msg: Any, servo_map: tuple[tuple[int, str], ...]) -> tuple[float, ...]:
+    """Command vector from ACTUATOR_OUTPUT_STATUS (PWM when > 100, else already normalised)."""
+    vals = [float(v) for v in msg.actuator]
+    out = []
+    for ch, kind in servo_map:
+        v = vals[ch - 1]
+        out.append(normalise_pwm(v, kind) if v > 100.0 else v)
+    return tuple(out)
+
+
+@dataclass
+class Unwrapper:
+    """Unwraps 32-bit microsecond stamps (SERVO_OUTPUT_RAW wraps every 71.6 min) against the
+    latest full 64-bit autopilot time seen."""
+
+    latest_us: int = 0
+
+    def see(self, t_us: int) -> None:
+        """Record a full 64-bit stamp [us]."""
+        self.latest_us = max(self.latest_us, t_us)
+
+    def unwrap(self, t32_us: int) -> int:
+        """The 64-bit stamp nearest to the latest one with these low 32 bits."""
+        base = self.latest_us - (self.latest_us % 2**32)
+        cands = (base - 2**32 + t32_us, base + t32_us, base + 2**32 + t32_us)
+        return min(cands, key=lambda c: abs(c - self.latest_us)) if self.latest_us else t32_us
+
+
+def imu_highres(msg: Any, t_ns: int, dt_s: float) -> ImuSample:
+    """HIGHRES_IMU -> :class:`ImuSample` stamped ``t_ns`` (GPS)."""
+    f = (float(msg.xacc), float(msg.yacc), float(msg.zacc))
+    w = (float(msg.xgyro), float(msg.ygyro), float(msg.zgyro))
+    return ImuSample(t_ns=t_ns, source=SOURCE, f_b=f, omega_b=w, dt_s=dt_s)
+
+
+def imu_scaled(msg: Any, t_ns: int, dt_s: float) -> ImuSample:
+    """SCALED_IMU (milli-g, mrad/s) -> :class:`ImuSample`."""
+    f = (msg.xacc * MILLI_G, msg.yacc * MILLI_G, msg.zacc * MILLI_G)
+    w = (msg.xgyro * 1e-3, msg.ygyro * 1e-3, msg.zgyro * 1e-3)
+    return ImuSample(t_ns=t_ns, source=SOURCE, f_b=f, omega_b=w, dt_s=dt_s)
+
+
+def gnss(msg: Any, t_ns: int) -> tuple[GnssPos, GnssVel] | None:
+    """GPS_RAW_INT -> (position, velocity); None without a 3D fix (fix_type < 3)."""
+    if msg.fix_type < 3:
+        return None
+    lat, lon = math.radians(msg.lat * 1e-7), math.radians(msg.lon * 1e-7)
+    alt_mm = msg.alt_ellipsoid if getattr(msg, "alt_ellipsoid", 0) else msg.alt
+    h_sig = msg.h_acc * 1e-3 if getattr(msg, "h_acc", 0) else 2.5
+    v_sig = msg.v_acc * 1e-3 if getattr(msg, "v_acc", 0) else 2 * h_sig
+    speed = msg.vel * 1e-2 if msg.vel != 65535 else 0.0
+    cog = math.radians(msg.cog * 1e-2) if msg.cog != 65535 else 0.0
+    s_vel = msg.vel_acc * 1e-3 if getattr(msg, "vel_acc", 0) else 0.5
+    pos = GnssPos(t_ns, SOURCE, (lat, lon, alt_mm * 1e-3), (h_sig, h_sig, v_sig))
+    vel = GnssVel(
+        t_ns, SOURCE, (speed * math.cos(cog), speed * math.sin(cog), 0.0), (s_vel, s_vel, 5.0)
+    )
+    return pos, vel
+
+
+def system_time_pair(msg: Any) -> tuple[int, int] | None:
+    """SYSTEM_TIME -> (t_ap_ns, t_gps_ns); None while the autopilot has no UTC."""
+    if msg.time_unix_usec < UNIX_EPOCH_US_MIN:
+        return None
+    return int(msg.time_boot_ms) * 1_000_000, int(msg.time_unix_usec) * 1000 + GPS_MINUS_UTC_NS

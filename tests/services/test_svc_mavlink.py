@@ -1,0 +1,113 @@
+"""MAVLink: a pymavlink peer posing as PX4 feeds ingest over real UDP on loopback."""
+
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+from typing import Any
+
+os.environ.setdefault("MAVLINK20", "1")  # PX4 speaks MAVLink 2; pymavlink reads this at import
+import pytest
+import zenoh
+from pymavlink import mavutil  # noqa: E402
+from svc_helpers import free_port, query_status, spawn_service, stop_service, wait_for
+
+from services.ingest import px4
+from shared import keys
+from shared.messages import ControlCommandRaw, GnssPos, ImuSample, TimeSync, decode
+
+BOOT0_US = 5_000_000
+UTC0_US = 1_700_000_000_300_000
+N_IMU = 200
+
+
+def test_pwm_and_unwrap() -> None:
+    assert px4.normalise_pwm(1500, "surface") == 0.0 and px4.normalise_pwm(2000, "throttle") == 1.0
+    assert px4.normalise_pwm(900, "throttle") == 0.0 and px4.normalise_pwm(1000, "surface") == -1.0
+    u = px4.Unwrapper()
+    u.see(2**32 + 10)
+    assert u.unwrap(5) == 2**32 + 5 and u.unwrap(2**32 - 3) == 2**32 - 3
+    with pytest.raises(ValueError, match="channel"):
+        px4.parse_servo_map("17:surface")
+
+
+def feed_px4(conn: Any, got_timesync: list[int]) -> None:
+    """100 Hz IMU, 10 Hz GPS and SYSTEM_TIME, 50 Hz servo outputs: 2 s, paced in real time."""
+    for k in range(N_IMU):
+        t_us = BOOT0_US + k * 10_000
+        if k % 10 == 0:
+            conn.mav.system_time_send(UTC0_US + k * 10_000, t_us // 1000)
+            conn.mav.gps_raw_int_send(
+                t_us,
+                3,
+                473_977_000,
+                85_456_000,
+                500_000,
+                80,
+                120,
+                2000,
+                9000,
+                12,
+                alt_ellipsoid=548_000,
+                h_acc=1500,
+                v_acc=3000,
+                vel_acc=300,
+            )
+        conn.mav.highres_imu_send(t_us, 0.1, 0.0, -9.8, 0.01, 0.02, 0.03, 0, 0, 0, 0, 0, 0, 0, 0)
+        if k % 2 == 0:
+            conn.mav.servo_output_raw_send(t_us % 2**32, 0, 1500, 1600, 1700, 1400, 0, 0, 0, 0)
+        while (m := conn.recv_match(blocking=False)) is not None:
+            if m.get_type() == "TIMESYNC" and m.tc1 == 0:
+                got_timesync.append(m.ts1)
+        time.sleep(0.01)  # real time: 100 Hz IMU
+
+
+def test_px4_peer_feeds_ingest(session: zenoh.Session, router_endpoint: str) -> None:
+    port = free_port()
+    # free_port() is TCP; the UDP port of the same number is free in practice on loopback
+    proc = spawn_service("ingest", router_endpoint, "--mavlink", f"udpin:127.0.0.1:{port}")
+    got: dict[str, list[Any]] = {}
+    lock = threading.Lock()
+
+    def on(sample: zenoh.Sample) -> None:
+        with lock:
+            got.setdefault(keys.suffix_of(str(sample.key_expr)), []).append(
+                decode(sample.payload.to_bytes())
+            )
+
+    _sub = session.declare_subscriber(keys.key("**"), on)
+    conn = mavutil.mavlink_connection(
+        f"udpout:127.0.0.1:{port}", source_system=1, source_component=1, dialect="common"
+    )
+    timesync: list[int] = []
+    try:
+        status = keys.status_key("ingest").split("/", 2)[2]
+        # the first status with the link's counters means the UDP socket is bound
+        assert wait_for(lambda: any("mav_received" in s.counters for s in got.get(status, [])), 20)
+        feed_px4(conn, timesync)
+        ok = wait_for(lambda: len(got.get(keys.CC_RAW, [])) == N_IMU // 2, 10)
+        assert ok, ({k: len(v) for k, v in got.items()}, query_status(session, "ingest"))
+    finally:
+        conn.close()
+        rc, err = stop_service(proc)
+    assert rc == 0, err
+    pairs = got[keys.TIME_SYNC]
+    assert len(pairs) == N_IMU // 10 and isinstance(pairs[0], TimeSync)
+    assert pairs[0].t_ns == UTC0_US * 1000 + px4.GPS_MINUS_UTC_NS
+    imu = [m for m in got[keys.IMU] if isinstance(m, ImuSample)]
+    assert len(imu) >= N_IMU - 60  # the first ones arrive before the clock model is valid
+    for m in imu:  # boot time + 0.3 s + 18 s leap = GPS time, within 1 ms
+        k = round((m.t_ns - UTC0_US * 1000 - px4.GPS_MINUS_UTC_NS) / 1e7)
+        expected = UTC0_US * 1000 + px4.GPS_MINUS_UTC_NS + k * 10_000_000
+        assert abs(m.t_ns - expected) < 1_000_000
+    assert imu[-1].f_b == (pytest.approx(0.1), 0.0, pytest.approx(-9.8))
+    gp = [m for m in got[keys.GNSS_POS] if isinstance(m, GnssPos)]
+    assert gp and math.degrees(gp[0].lla[0]) == pytest.approx(47.3977)
+    assert gp[0].lla[2] == pytest.approx(548.0) and gp[0].sigma_ned == (1.5, 1.5, 3.0)
+    assert len(got[keys.REFERENCE_GNSS_POS]) == len(gp)
+    cc = got[keys.CC_RAW][0]
+    assert isinstance(cc, ControlCommandRaw) and cc.t_ap_ns == BOOT0_US * 1000
+    assert cc.u == (pytest.approx(0.7), pytest.approx(0.0), pytest.approx(0.2), pytest.approx(-0.2))
+    assert timesync  # ingest asked the autopilot for a TIMESYNC round trip
