@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from shared import earth
-from shared.rotations import quat_exp, quat_log, quat_mult, quat_conj, skew
+from shared.rotations import quat_conj, quat_exp, quat_log, quat_mult, skew
 
 Arr = npt.NDArray[np.float64]
 GenFn = Callable[[Arr, Arr, Arr, Arr], None]
@@ -110,7 +110,11 @@ class Layout:
         dm, dn = _radii_rates(lat)
         lat_d, h_d = float(x_ref_dot[ps][0]), float(x_ref_dot[ps][2])
         d_dot = np.array(
-            [dm * lat_d + h_d, (dn * lat_d + h_d) * math.cos(lat) - (n + h) * math.sin(lat) * lat_d, 0.0]
+            [
+                dm * lat_d + h_d,
+                (dn * lat_d + h_d) * math.cos(lat) - (n + h) * math.sin(lat) * lat_d,
+                0.0,
+            ]
         )
         rate[self.sdx("pos")] = self._d_pos(x_ref) * (x_dot[ps] - x_ref_dot[ps]) + d_dot * (
             x[ps] - x_ref[ps]
@@ -172,8 +176,17 @@ class Model:
         return self.p_names.index(name)
 
 
-def load_model(platform: str, variant: str) -> Model:
-    """Import ``vdm_estimator.generated.<platform>_<variant>`` and wrap it as a :class:`Model`."""
+def _fn(mod: ModuleType, name: str, jit: bool) -> GenFn:
+    fn = getattr(mod, name)
+    return fn if jit else fn.py_func  # type: ignore[no-any-return]
+
+
+def load_model(platform: str, variant: str, jit: bool = True) -> Model:
+    """Import ``vdm_estimator.generated.<platform>_<variant>`` and wrap it as a :class:`Model`.
+
+    With ``jit=False`` the plain-Python bodies of the numba functions are used (no compile,
+    ~100x slower; for tests and debugging).
+    """
     if platform not in PLATFORMS or variant not in VARIANTS:
         raise ValueError(
             f"load_model: unknown model {platform!r}/{variant!r}; "
@@ -192,9 +205,9 @@ def load_model(platform: str, variant: str) -> Model:
         noise_blocks=dict(mod.NOISE_BLOCKS),
         n_w=int(mod.N_W),
         sensor_dims=dict(mod.SENSOR_DIMS),
-        f=mod.f,
-        F=mod.F,
-        G=mod.G,
-        h={s: getattr(mod, f"h_{s}") for s in sensors},
-        H={s: getattr(mod, f"H_{s}") for s in sensors},
+        f=_fn(mod, "f", jit),
+        F=_fn(mod, "F", jit),
+        G=_fn(mod, "G", jit),
+        h={s: _fn(mod, f"h_{s}", jit) for s in sensors},
+        H={s: _fn(mod, f"H_{s}", jit) for s in sensors},
     )

@@ -14,12 +14,13 @@ from vdm_estimator.symbolic.program import EPS_V, Program, SafeAtan2
 class AirData:
     """Air-relative quantities (symbols bound in a program).
 
-    V_b: air-relative velocity in body (3, 1) [m/s]; V: regularised airspeed [m/s];
+    V_b: air-relative velocity in body (3, 1) [m/s]; V: regularised airspeed [m/s]; V2 = |V_b|^2;
     alpha, beta [rad]; qbar [Pa]; wt: non-dimensional rates [wx~, wy~, wz~].
     """
 
     V_b: sp.Matrix
     V: sp.Expr
+    V2: sp.Expr
     alpha: sp.Expr
     beta: sp.Expr
     qbar: sp.Expr
@@ -41,7 +42,11 @@ AeroModel = Callable[
 
 
 def air_data(
-    prog: Program, R_nb: sp.Matrix, v_n: sp.Matrix, w_n: sp.Matrix, omega_b: sp.Matrix,
+    prog: Program,
+    R_nb: sp.Matrix,
+    v_n: sp.Matrix,
+    w_n: sp.Matrix,
+    omega_b: sp.Matrix,
     p: Mapping[str, sp.Expr],
 ) -> AirData:
     """V_b = R_nb^T (v_n - w_n), V, alpha = atan2(Vz, Vx), beta = asin(Vy / V), qbar, rates."""
@@ -56,20 +61,23 @@ def air_data(
         "wt",
         [p["b"] * omega_b[0] * inv2V, p["c"] * omega_b[1] * inv2V, p["b"] * omega_b[2] * inv2V],
     )
-    return AirData(V_b, V, alpha, beta, qbar, wt)
+    return AirData(V_b, V, V2, alpha, beta, qbar, wt)
 
 
-def thrust(prog: Program, air: AirData, n: sp.Expr, coef: Mapping[str, sp.Expr],
-           p: Mapping[str, sp.Expr]) -> sp.Expr:
+def thrust(
+    prog: Program, air: AirData, n: sp.Expr, coef: Mapping[str, sp.Expr], p: Mapping[str, sp.Expr]
+) -> sp.Expr:
     """Eq. (9) F_T = rho n^2 D^4 (C_FT1 + C_FT2 J + C_FT3 J^2), J = V / (n D), n in rev/s.
 
-    Expanded in n so that a stopped propeller (n = 0) is not a division by zero.
+    Expanded in n so that a stopped propeller (n = 0) is not a division by zero; the J^2 term
+    uses the unregularised V^2 so that thrust vanishes at n = V = 0.
     """
     D = p["D"]
     return prog.add(
         "F_T",
-        p["rho"] * D**2 * (coef["C_FT1"] * n**2 * D**2 + coef["C_FT2"] * n * air.V * D
-                           + coef["C_FT3"] * air.V**2),
+        p["rho"]
+        * D**2
+        * (coef["C_FT1"] * n**2 * D**2 + coef["C_FT2"] * n * air.V * D + coef["C_FT3"] * air.V2),
     )
 
 

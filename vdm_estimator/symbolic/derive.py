@@ -76,9 +76,9 @@ def _matrix_outputs(
     return outs
 
 
-def _error_rate_matrix(m: Model, tans: list[Tangent], with_corr: bool) -> list[
-    tuple[tuple[int, ...], sp.Expr]
-]:
+def _error_rate_matrix(
+    m: Model, tans: list[Tangent], with_corr: bool
+) -> list[tuple[tuple[int, ...], sp.Expr]]:
     """Rows of the error-state rate: scale pos rows by D, add the D_dot/att corrections."""
     lay = m.layout
     a0 = lay.error_blocks()["att"][0]
@@ -97,8 +97,13 @@ def _error_rate_matrix(m: Model, tans: list[Tangent], with_corr: bool) -> list[
     return [(k, entries[k]) for k in sorted(entries) if entries[k] != 0]
 
 
-def _fn(name: str, doc: str, shape: tuple[int, ...], prog: Program,
-        outputs: list[tuple[tuple[int, ...], sp.Expr]]) -> GenFunction:
+def _fn(
+    name: str,
+    doc: str,
+    shape: tuple[int, ...],
+    prog: Program,
+    outputs: list[tuple[tuple[int, ...], sp.Expr]],
+) -> GenFunction:
     return GenFunction(name, doc, shape, prune(prog, [e for _, e in outputs]), outputs)
 
 

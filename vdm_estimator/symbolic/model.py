@@ -127,8 +127,13 @@ def build_model(layout: Layout, with_noise: bool = False) -> Model:
 
 
 def _observations(
-    m: Model, R: sp.Matrix, f_b: sp.Matrix, om_dot: sp.Matrix, wie: sp.Matrix,
-    dinv: list[sp.Expr], V_x: sp.Expr,
+    m: Model,
+    R: sp.Matrix,
+    f_b: sp.Matrix,
+    om_dot: sp.Matrix,
+    wie: sp.Matrix,
+    dinv: list[sp.Expr],
+    V_x: sp.Expr,
 ) -> None:
     """Eq. (17)-(20), barometric height, pitot airspeed and propeller RPM."""
     X = {s.name: s for s in m.x}

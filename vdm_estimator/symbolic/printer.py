@@ -69,8 +69,8 @@ def _function(fn: GenFunction, lay: Layout) -> str:
 def render_module(lay: Layout, fns: list[GenFunction], sensor_dims: dict[str, int]) -> str:
     """Full text of ``generated/<platform>_<variant>.py``."""
     plat = lay.platform
-    consts = "".join(f"{s.name} = {v!r}\n" for s, v in sorted(EARTH_CONSTANTS.items(),
-                                                                key=lambda kv: kv[0].name))  # fmt: skip
+    const_items = sorted(EARTH_CONSTANTS.items(), key=lambda kv: kv[0].name)
+    consts = "".join(f"{s.name} = {v!r}\n" for s, v in const_items)
     head = f'''{HEADER}"""VDM model of platform {plat.name!r}, layout {lay.variant!r}.
 
 Inputs: x (N_X,), u (N_U,), p (N_P,); functions write into a preallocated ``out``.

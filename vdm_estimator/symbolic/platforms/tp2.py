@@ -1,4 +1,4 @@
-"""TP2, conventional fixed wing: VDMNav eq. (10)-(15), 21 coefficients, actuators [n, da, de, dr]."""
+"""TP2, conventional fixed wing: VDMNav eq. (10)-(15); 21 coefficients, actuators n, da, de, dr."""
 
 from __future__ import annotations
 
