@@ -9,35 +9,13 @@ import numpy as np
 import zenoh
 from rerun.chunk import RrdReader
 from svc_helpers import matching, spawn_service, stop_service, wait_for
-from synth import T0
+from synth import ORIGIN, T0, lla, nav, ref
 
 from services.gcs_bridge.track import ReferenceTrack, SolutionTrack
 from shared import keys
-from shared.earth import ned_to_lla
-from shared.messages import NavSolution, Reference, encode
+from shared.messages import encode
 
-ORIGIN = np.array([0.8, 0.1, 300.0])
 N = 50
-
-
-def lla(ned: list[float]) -> tuple[float, float, float]:
-    """LLA of a NED offset from the test origin."""
-    v = ned_to_lla(np.array(ned, dtype=float), ORIGIN)
-    return (float(v[0]), float(v[1]), float(v[2]))
-
-
-def nav(t: int, ned: list[float], source: str) -> NavSolution:
-    """A navigation solution at a NED point."""
-    z = (0.0, 0.0, 0.0)
-    return NavSolution(
-        t, source, lla(ned), z, (1.0, 0.0, 0.0, 0.0), (2.0, 2.0, 3.0), z, z, z, 30, "nav"
-    )
-
-
-def ref(t: int, ned: list[float]) -> Reference:
-    """A reference sample at a NED point."""
-    z = (0.0, 0.0, 0.0)
-    return Reference(t, "truth", lla(ned), (20.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0), z, z, (0.5,))
 
 
 def test_track_interpolates_and_waits() -> None:

@@ -1,0 +1,75 @@
+"""GCS bridge <-> a pymavlink peer posing as QGroundControl over real UDP on loopback."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import zenoh
+from svc_helpers import free_port, matching, spawn_service, stop_service, wait_for
+from synth import T0, lla, nav
+
+from shared import keys
+from shared.messages import GnssOutageCommand, decode, encode
+
+os.environ.setdefault("MAVLINK20", "1")
+from pymavlink import mavutil  # noqa: E402
+
+SYSID = 42
+
+
+def test_qgc_sees_vehicle_and_commands_outage(
+    session: zenoh.Session, router_endpoint: str, tmp_path: Path
+) -> None:
+    port = free_port()
+    qgc: Any = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common"
+    )
+    cmds: list[GnssOutageCommand] = []
+    _sub = session.declare_subscriber(
+        keys.key(keys.CMD_GNSS_OUTAGE),
+        lambda s: cmds.append(decode(s.payload.to_bytes())),  # type: ignore[arg-type]
+    )
+    proc = spawn_service(
+        "gcs_bridge",
+        router_endpoint,
+        "--rrd",
+        str(tmp_path / "q.rrd"),
+        "--qgc",
+        f"udpout:127.0.0.1:{port}",
+        "--qgc-sysid",
+        str(SYSID),
+    )
+    seen: dict[str, Any] = {}
+    try:
+        pub = session.declare_publisher(keys.key(keys.NAV_VDM))
+        assert wait_for(lambda: matching(pub), 20)
+        end = time.monotonic() + 15
+        sent_cmd = False
+        while time.monotonic() < end and not ("COMMAND_ACK" in seen and cmds):
+            pub.put(encode(nav(T0, [10.0, 20.0, -30.0], "vdm")))
+            while (m := qgc.recv_match(blocking=False)) is not None:
+                if m.get_srcSystem() == SYSID:
+                    seen[m.get_type()] = m
+            if "HEARTBEAT" in seen and not sent_cmd:
+                qgc.mav.command_long_send(SYSID, 1, 31010, 0, 1.0, 300.0, 0, 0, 0, 0, 0)
+                sent_cmd = True
+            time.sleep(0.05)
+    finally:
+        qgc.close()
+        rc, err = stop_service(proc)
+    assert rc == 0, err
+    hb = seen["HEARTBEAT"]
+    assert hb.type == mavutil.mavlink.MAV_TYPE_FIXED_WING and hb.get_srcComponent() == 1
+    gp = seen["GLOBAL_POSITION_INT"]
+    exp = lla([10.0, 20.0, -30.0])
+    assert (
+        abs(gp.lat - math.degrees(exp[0]) * 1e7) <= 1
+        and abs(gp.lon - math.degrees(exp[1]) * 1e7) <= 1
+    )
+    assert "ATTITUDE" in seen
+    assert seen["COMMAND_ACK"].result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+    assert len(cmds) == 1 and cmds[0].active and cmds[0].duration_s == 300.0
