@@ -1,0 +1,81 @@
+"""``vdmnav simulate``: :func:`add_parser` / :func:`run`, and the :func:`bench_sim` benchmark."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from vdm_estimator.sim.output import write_flight
+from vdm_estimator.sim.runner import SimSettings, SimulationError, simulate, summary
+from vdm_estimator.sim.scenarios import SCENARIOS
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register ``simulate`` on the ``vdmnav`` sub-command parser."""
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate a flight scenario into a flight log",
+        description="Simulate a standard scenario (6-DoF truth, autopilot, sensors) into an "
+        "MCAP flight log.",
+    )
+    p.add_argument("--scenario", help="scenario name (see --list)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument(
+        "--duration", type=float, default=None, help="duration [s] (default: scenario's)"
+    )
+    p.add_argument("--imu", default=None, help="IMU model: stim318, mems or a YAML path")
+    p.add_argument("--imu-rate", type=int, default=None, help="IMU rate [Hz] (100-500)")
+    p.add_argument("-o", "--output", type=Path, help="output flight log (.mcap)")
+    p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``vdmnav simulate``; returns the process exit code."""
+    if args.list:
+        for name, sc in SCENARIOS.items():
+            out = [f"{o[0]:.0f}+{o[1]:.0f}s" for o in sc.outages]
+            print(f"{name:12s} {sc.platform:10s} {sc.duration_s / 60:5.1f} min  "
+                  f"outages {','.join(out) or '-':20s} {sc.description}")  # fmt: skip
+        return 0
+    if not args.scenario or args.output is None:
+        print("vdmnav simulate: --scenario NAME and -o FLIGHT are required (or --list)",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    settings = SimSettings(seed=args.seed, duration_s=args.duration, imu=args.imu,
+                           imu_rate_hz=args.imu_rate)  # fmt: skip
+    t = time.perf_counter()
+    try:
+        sim = simulate(args.scenario, settings)
+        n = write_flight(sim, args.output)
+    except (KeyError, ValueError, SimulationError, OSError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"vdmnav simulate: {msg}", file=sys.stderr)
+        return 1
+    s = summary(sim)
+    print(f"{args.output}: {args.scenario} seed {args.seed}, {s['duration_s']:.0f} s, {n} messages "
+          f"in {time.perf_counter() - t:.1f} s (height {s['h_min']:+.0f}..{s['h_max']:+.0f} m, "
+          f"airspeed {s['V_min']:.1f}..{s['V_max']:.1f} m/s)")  # fmt: skip
+    return 0
+
+
+def bench_sim(
+    scenario: str = "long30", seed: int = 0, path: str | Path = "/tmp/bench_sim.mcap"
+) -> dict[str, float]:
+    """Time a full flight (default: the 30-minute ``long30``): truth run and log writing, wall
+    clock and CPU (process) time [s], plus the trajectory summary."""
+    simulate("calm", SimSettings(duration_s=1.0))  # load the compiled code first
+    t0, c0 = time.perf_counter(), time.process_time()
+    sim = simulate(scenario, SimSettings(seed=seed))
+    t1, c1 = time.perf_counter(), time.process_time()
+    n = write_flight(sim, path)
+    t2, c2 = time.perf_counter(), time.process_time()
+    return {"flight_s": sim.duration_s, "truth_s": t1 - t0, "write_s": t2 - t1,
+            "total_s": t2 - t0, "cpu_truth_s": c1 - c0, "cpu_write_s": c2 - c1,
+            "cpu_total_s": c2 - c0, "messages": float(n), **summary(sim)}  # fmt: skip
+
+
+if __name__ == "__main__":
+    print(bench_sim())

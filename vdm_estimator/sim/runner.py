@@ -1,0 +1,148 @@
+"""Run a scenario: truth model, trim, wind, autopilot clock, compiled loop -> :class:`SimRun`.
+
+Sensor messages are produced from the run by :mod:`vdm_estimator.sim.output`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vdm_estimator.sim import layout as L  # noqa: N812
+from vdm_estimator.sim.autopilot import NS_AP, S_HCMD
+from vdm_estimator.sim.clocks import ApClock, make_clock, tick_steps
+from vdm_estimator.sim.config import TruthModel, load_imu, load_sensors, load_truth, perturb
+from vdm_estimator.sim.integrate import run_loop
+from vdm_estimator.sim.missions import as_array
+from vdm_estimator.sim.scenarios import Scenario, get_scenario, home_lla
+from vdm_estimator.sim.trim import Trim, trim
+from vdm_estimator.sim.wind import wind_series
+
+SIM_RATE_HZ = 500
+
+
+class SimulationError(RuntimeError):
+    """The simulated aircraft left the flight envelope (crash or numerical failure)."""
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Run settings: seed, optional duration [s], IMU model/rate, integration rate [Hz],
+    coefficient perturbation fraction (None: the truth YAML's)."""
+
+    seed: int = 0
+    duration_s: float | None = None
+    imu: str | None = None
+    imu_rate_hz: int | None = None
+    sim_rate_hz: int = SIM_RATE_HZ
+    perturbation: float | None = None
+
+
+@dataclass(frozen=True)
+class SimRun:
+    """A finished truth run. ``store``: rows (N, NST) at the IMU rate; ``cmds``: autopilot ticks
+    (M, 6) = [step, t, u0..u3]; ``dt_store`` [s]."""
+
+    scenario: Scenario
+    settings: SimSettings
+    model: TruthModel
+    trim: Trim
+    clock: ApClock
+    store: np.ndarray
+    cmds: np.ndarray
+    dt: float
+    dt_store: float
+    imu_cfg: dict[str, object]
+    sensors_cfg: dict[str, object]
+    h0: float
+    duration_s: float
+
+
+def autopilot_array(model: TruthModel, tr: Trim, lla0: np.ndarray, loop_leg: int) -> np.ndarray:
+    """The ``AP`` settings array of :mod:`vdm_estimator.sim.layout`."""
+    AP = np.zeros(L.NAP)
+    for k, v in model.gains.items():
+        if k not in L.AP_INDEX:
+            raise ValueError(f"{model.source}.autopilot: unknown gain {k!r}")
+        AP[L.AP_INDEX[k]] = v
+    AP[L.A_LAT0], AP[L.A_LON0], AP[L.A_H0] = lla0
+    AP[L.A_THR_TRIM] = tr.u[0]
+    if model.kind == "delta":
+        AP[L.A_E_TRIM] = 0.5 * (tr.u[1] + tr.u[2])
+        AP[L.A_A_TRIM] = 0.5 * (tr.u[1] - tr.u[2])
+    else:
+        AP[L.A_A_TRIM], AP[L.A_E_TRIM], AP[L.A_R_TRIM] = tr.u[1], tr.u[2], tr.u[3]
+    AP[L.A_THETA_TRIM] = tr.theta
+    AP[L.A_LOOP_LEG] = loop_leg
+    return AP
+
+
+def _rngs(seed: int, n: int) -> list[np.random.Generator]:
+    return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
+
+
+def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
+    """Fly scenario ``name``; deterministic in ``settings.seed``. Raises
+    :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario."""
+    st = settings or SimSettings()
+    sc = get_scenario(name)
+    duration = sc.duration_s if st.duration_s is None else float(st.duration_s)
+    if not duration > 0.0:
+        raise ValueError(f"simulate: duration must be > 0 s, got {duration}")
+    model = perturb(load_truth(sc.platform), st.perturbation)
+    imu_cfg = load_imu(st.imu or sc.imu)
+    sens = load_sensors()
+    imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
+    if st.sim_rate_hz % imu_rate or not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
+        raise ValueError(
+            f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000], divide 1e9 and divide "
+            f"the integration rate {st.sim_rate_hz} Hz"
+        )
+    for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
+        r = float(sens[grp]["rate_hz"])  # type: ignore[index]
+        if imu_rate % r:
+            raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
+    dt = 1.0 / st.sim_rate_hz
+    n_steps = int(round(duration * st.sim_rate_hz))
+    r_wind, r_clock = _rngs(st.seed, 2)
+    wind = wind_series(sc.wind, n_steps + 1, dt, model.airspeed, r_wind)
+    lat0, lon0, ground = home_lla()
+    h0 = ground + model.height_agl
+    lla0 = np.array([lat0, lon0, h0])
+    tr = trim(model, model.airspeed, lla0, sc.heading0, wind[0])
+    legs = as_array(sc.mission(h0, model.airspeed, sc.scale))
+    AP = autopilot_array(model, tr, lla0, loop_leg=1 if len(legs) > 1 else 0)
+    clock = make_clock(sens["autopilot_clock"], r_clock)  # type: ignore[arg-type]
+    tick = tick_steps(clock, n_steps, dt)
+    s_ap = np.zeros(NS_AP)
+    s_ap[S_HCMD] = h0
+    store_every = st.sim_rate_hz // imu_rate
+    store, cmds, _, status = run_loop(
+        tr.x, tr.u, model.P, AP, legs, s_ap, wind, tick, dt, 1.0 / clock.rate_hz,
+        store_every, ground + 5.0,
+    )  # fmt: skip
+    if status != 0:
+        t_fail = store[-1, L.ST_T]
+        what = "hit the ground" if status == 1 else "diverged numerically"
+        raise SimulationError(
+            f"scenario {name!r} seed {st.seed}: aircraft {what} at t={t_fail:.1f} s"
+        )
+    return SimRun(sc, st, model, tr, clock, store, cmds, dt, store_every * dt, imu_cfg, sens,
+                  h0, duration)  # fmt: skip
+
+
+def summary(run: SimRun) -> dict[str, float]:
+    """A few numbers describing the flown trajectory (for logs and tests)."""
+    s = run.store
+    h = s[:, L.ST_X + 2]
+    V = s[:, L.ST_VA]
+    return {
+        "duration_s": float(s[-1, L.ST_T]),
+        "h_min": float(h.min() - run.h0),
+        "h_max": float(h.max() - run.h0),
+        "V_min": float(V.min()),
+        "V_max": float(V.max()),
+        "alpha_max_deg": math.degrees(float(np.max(np.abs(s[:, L.ST_VA + 1])))),
+    }
