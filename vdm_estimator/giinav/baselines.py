@@ -54,26 +54,51 @@ def in_outage(t_ns: int, outages: Sequence[tuple[int, int]]) -> bool:
 
 def run_events(
     nav: GiiNav, events: Iterable[SensorEvent], outages: Sequence[tuple[int, int]] = (),
-    record_every: int = 10,
+    record_every: int = 10, batch: bool = True,
 ) -> RunResult:
     """Feed events in order, suppressing GNSS in ``outages``; record every ``record_every``-th
-    IMU sample."""
+    IMU sample. ``batch`` groups consecutive IMU samples (same result, faster offline)."""
     ts: list[int] = []
     rows: list[Arr] = []
     al: list[bool] = []
     n_imu = 0
+    pend_t: list[int] = []
+    pend_f: list[Arr] = []
+    pend_w: list[Arr] = []
+
+    def record() -> None:
+        s = nav.solution()
+        sd = np.sqrt(np.clip(np.diag(s.covariance)[0:3], 0.0, np.inf))
+        rows.append(np.concatenate([s.lla, s.v_n, s.q_nb, sd]))
+        ts.append(s.t_ns)
+        al.append(s.aligned)
+
+    def flush() -> None:
+        if pend_t:
+            nav.process_imu_batch(np.array(pend_t, dtype=np.int64), np.array(pend_f),
+                                  np.array(pend_w))
+            pend_t.clear()
+            pend_f.clear()
+            pend_w.clear()
+
     for ev in events:
         if ev.kind == "imu":
             assert ev.b is not None
-            nav.process_imu(ev.t_ns, ev.a, ev.b)
             n_imu += 1
-            if n_imu % record_every == 0:
-                s = nav.solution()
-                sd = np.sqrt(np.clip(np.diag(s.covariance)[0:3], 0.0, np.inf))
-                rows.append(np.concatenate([s.lla, s.v_n, s.q_nb, sd]))
-                ts.append(s.t_ns)
-                al.append(s.aligned)
-        elif ev.kind in ("gnss_pos", "gnss_vel"):
+            if batch:
+                pend_t.append(ev.t_ns)
+                pend_f.append(ev.a)
+                pend_w.append(ev.b)
+                if n_imu % record_every == 0:
+                    flush()
+                    record()
+            else:
+                nav.process_imu(ev.t_ns, ev.a, ev.b)
+                if n_imu % record_every == 0:
+                    record()
+            continue
+        flush()
+        if ev.kind in ("gnss_pos", "gnss_vel"):
             nav.set_gnss_enabled(not in_outage(ev.t_ns, outages))
             if ev.kind == "gnss_pos":
                 assert ev.b is not None
@@ -84,6 +109,7 @@ def run_events(
             nav.process_airspeed(ev.t_ns, float(ev.a[0]))
         else:
             raise ValueError(f"run_events: unknown event kind {ev.kind!r} at t_ns={ev.t_ns}")
+    flush()
     arr = np.array(rows) if rows else np.zeros((0, 13))
     return RunResult(np.array(ts, dtype=np.int64), arr[:, 0:3], arr[:, 3:6], arr[:, 6:10],
                      arr[:, 10:13], np.array(al, dtype=bool))

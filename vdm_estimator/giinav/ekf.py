@@ -21,9 +21,9 @@ import numpy as np
 import numpy.typing as npt
 from scipy.stats import chi2
 
-from shared import earth
-from shared.rotations import quat_exp, quat_mult, quat_normalize
+from shared.rotations import quat_normalize
 from vdm_estimator.giinav import _kernels as K
+from vdm_estimator.giinav import _meas_kernels as MK
 from vdm_estimator.giinav.config import GiiNavConfig
 
 Arr = npt.NDArray[np.float64]
@@ -130,6 +130,33 @@ class InsEkf:
             self._snapshot()
             self._trim()
 
+    def predict_batch(self, t_ns: npt.NDArray[np.int64], rows: Arr) -> None:
+        """Propagate over many samples: ``t_ns`` (k,) increasing, ``rows`` (k, 7) as in
+        :meth:`predict_row`; folds every ``fold_every`` samples exactly as sample-wise calls."""
+        dts = np.diff(np.concatenate([[self.t_ns], t_ns])) * 1e-9
+        if np.any(dts <= 0.0) or np.any(dts >= 1.0):
+            raise ValueError(f"InsEkf.predict_batch: IMU steps must be in (0, 1) s after {self.t_ns}")
+        rows[:, 0] = dts
+        i = 0
+        k = t_ns.size
+        while i < k:
+            j = min(k, i + self.cfg.fold_every - self._since_fold)
+            chunk = rows[i:j]
+            step = K.propagate_k(self.x, self.phi, chunk, self._tau_a, self._tau_g, True)
+            if not math.isfinite(step):
+                raise ValueError(f"InsEkf.predict_batch: non-finite IMU sample near t={t_ns[i]}")
+            self._acc_dt += step
+            self._since_fold += j - i
+            for m in range(i, j):
+                self._imu.append((int(t_ns[m]), chunk[m - i]))
+            self.t_ns = int(t_ns[j - 1])
+            self._half_dt_ns = int(dts[j - 1] * 5e8)
+            if self._since_fold >= self.cfg.fold_every:
+                self.fold()
+                self._snapshot()
+                self._trim()
+            i = j
+
     def _run(self, rows: Arr) -> None:
         self._acc_dt += K.propagate_k(self.x, self.phi, rows, self._tau_a, self._tau_g, True)
         self._since_fold += rows.shape[0]
@@ -219,19 +246,9 @@ class InsEkf:
         return ok
 
     def inject(self, dx: Arr) -> None:
-        """Add an error-state correction ``dx`` (n,) to the nominal state."""
-        x = self.x
-        lat, h = float(x[K.POS]), float(x[K.POS + 2])
-        M, N = earth.radii(lat)
-        x[K.POS] += dx[0] / (M + h)
-        x[K.POS + 1] += dx[1] / ((N + h) * math.cos(lat))
-        x[K.POS + 2] -= dx[2]
-        x[K.VEL : K.VEL + 3] += dx[3:6]
-        x[K.QUAT : K.QUAT + 4] = quat_normalize(quat_mult(x[K.QUAT : K.QUAT + 4], quat_exp(dx[6:9])))
-        x[K.BA : K.BA + 3] += dx[9:12]
-        x[K.BG : K.BG + 3] += dx[12:15]
-        if self.n == 18:
-            x[K.WIND : K.WIND + 3] += dx[15:18]
+        """Add an error-state correction ``dx`` (n,) to the nominal state (retraction of
+        ``docs/conventions.md``: NED-metre position, body-frame attitude, additive rest)."""
+        MK.inject_k(self.x, np.ascontiguousarray(dx, dtype=np.float64))
 
     def covariance(self) -> Arr:
         """Error covariance at the current time (propagated, not folded), shape (n, n)."""

@@ -53,13 +53,19 @@ def gnss_position(
 def gnss_velocity(
     x: Arr, n: int, v_meas: Arr, sigma: Arr, lever: Arr
 ) -> tuple[Arr, Arr, Arr]:
-    """Antenna velocity ``v_n + R_nb (omega_nb^b x r_bG)``; ``sigma`` (3,) [m/s]."""
+    """Antenna velocity ``v_n + R_nb (omega_nb^b x r_bG)``; ``sigma`` (3,) [m/s].
+
+    The attitude Jacobian includes the rotation of ``omega_in`` into body; the dependence of
+    ``omega_in`` on position/velocity (~1e-7 /s per m/s) is neglected.
+    """
     R = quat_to_dcm(x[QUAT : QUAT + 4])
     wl = np.cross(omega_nb_b(x), lever)
     y = np.asarray(v_meas, float) - x[VEL : VEL + 3] - R @ wl
+    lat, h = float(x[POS]), float(x[POS + 2])
+    u = R.T @ (earth.omega_ie_n(lat) + earth.omega_en_n(lat, h, x[VEL : VEL + 3]))
     H = np.zeros((3, n))
     H[:, 3:6] = np.eye(3)
-    H[:, 6:9] = -R @ skew(wl)
+    H[:, 6:9] = -R @ skew(wl) + R @ skew(lever) @ skew(u)
     H[:, 12:15] = R @ skew(lever)
     return y, H, np.diag(np.asarray(sigma, float) ** 2)
 

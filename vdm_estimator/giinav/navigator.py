@@ -18,7 +18,7 @@ import numpy.typing as npt
 from shared import earth
 from shared.rotations import quat_to_dcm
 from vdm_estimator.giinav import _kernels as K
-from vdm_estimator.giinav import measurements as meas
+from vdm_estimator.giinav import _meas_kernels as MK
 from vdm_estimator.giinav.align import InAirAligner
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.ekf import FusionStats, InsEkf
@@ -135,6 +135,30 @@ class GiiNav:
             self.aligner.process_imu(t_ns, row[1:4].copy(), row[4:7].copy())
         self._t_ns = t_ns
 
+    def process_imu_batch(self, t_ns: npt.NDArray[np.int64], f_b: Arr, omega_b: Arr) -> None:
+        """Many IMU samples at once (offline replay): ``t_ns`` (k,), ``f_b``/``omega_b`` (k, 3).
+
+        Same result as k calls of :meth:`process_imu`, with one kernel call per fold chunk.
+        """
+        t = np.asarray(t_ns, dtype=np.int64)
+        if t.size == 0:
+            return
+        if not self.ekf.initialised:
+            for i in range(t.size):
+                self.process_imu(int(t[i]), f_b[i], omega_b[i])
+                if self.ekf.initialised:
+                    self.process_imu_batch(t[i + 1 :], f_b[i + 1 :], omega_b[i + 1 :])
+                    return
+            return
+        if int(t[0]) <= self._t_ns or np.any(np.diff(t) <= 0):
+            raise ValueError(f"GiiNav.process_imu_batch: times not increasing after {self._t_ns}")
+        rows = np.empty((t.size, 7))
+        rows[:, 1:4] = f_b
+        rows[:, 4:7] = omega_b
+        self.ekf.predict_batch(t, rows)
+        self._t_ns = int(t[-1])
+        self._update_airborne(self._t_ns)
+
     def process_gnss_pos(self, t_ns: int, lla: Arr, sigma_ned: Arr) -> bool:
         """GNSS antenna position [rad, rad, m], 1-sigma NED (3,) [m]. Returns True if fused."""
         lla_a = _check_vec("process_gnss_pos lla", lla, 3)
@@ -147,7 +171,7 @@ class GiiNav:
             return False
         lever = self._lever
         return self.ekf.fuse(
-            "gnss_pos", int(t_ns), lambda x, n, dto: meas.gnss_position(x, n, lla_a, sig, lever, dto)
+            "gnss_pos", int(t_ns), lambda x, n, dto: MK.gnss_pos_k(x, n, lla_a, sig, lever, dto)
         )
 
     def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: Arr | float) -> bool:
@@ -165,7 +189,7 @@ class GiiNav:
             return False
         lever = self._lever
         return self.ekf.fuse(
-            "gnss_vel", int(t_ns), lambda x, n, dto: meas.gnss_velocity(x, n, v, sig, lever)
+            "gnss_vel", int(t_ns), lambda x, n, dto: MK.gnss_vel_k(x, n, v, sig, lever)
         )
 
     def process_airspeed(self, t_ns: int, tas: float) -> bool:
@@ -177,7 +201,7 @@ class GiiNav:
         cfg = self.cfg
         return self.ekf.fuse(
             "airspeed", int(t_ns),
-            lambda x, n, dto: meas.airspeed_and_sideslip(
+            lambda x, n, dto: MK.airspeed_k(
                 x, n, float(tas), cfg.airspeed_sigma, cfg.sideslip_sigma),
         )
 
