@@ -1,0 +1,146 @@
+"""``identify``: input checks, preprocessing, joint fit and reports in one call."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from vdm_estimator.config import (
+    ConfigError,
+    PlatformConfig,
+    parse_platform_config,
+    resolve_config_path,
+)
+from vdm_estimator.identify.preprocess import FlightInputs, IdentificationError, prepare
+from vdm_estimator.identify.regressors import model_for
+from vdm_estimator.identify.report import (
+    CoefReport,
+    coefficient_reports,
+    coefficients_yaml,
+    text_report,
+)
+from vdm_estimator.identify.solver import FitResult, fit
+
+GEOMETRY_KEYS = ("mass", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D")
+PLACEHOLDER = "placeholder_coefficients"
+
+
+@dataclass
+class Identification:
+    """Result: the fit, per-coefficient verdicts, the text report and the YAML section."""
+
+    fit: FitResult
+    coefficients: list[CoefReport]
+    report: str
+    yaml_text: str
+    window: tuple[float, float]
+
+
+def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
+    """A platform config for identification: geometry, mass and inertia are required; the
+    ``coefficients`` section may be missing (a new airframe): it is then filled with
+    placeholders of the platform kind's model (reported as having no a-priori value)."""
+    path = resolve_config_path(name_or_path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise IdentificationError(f"{path}: cannot read platform config: {exc}") from exc
+    if not isinstance(raw, dict):
+        raise IdentificationError(f"{path}: platform config must be a mapping")
+    air = raw.get("airframe") or {}
+    missing = [f"airframe.{k}" for k in GEOMETRY_KEYS if k not in air]
+    if "atmosphere" not in raw:
+        missing.append("atmosphere.rho")
+    if missing:
+        raise IdentificationError(
+            f"{path}: config lacks geometry/mass/inertia needed by identification: {', '.join(missing)}"
+        )
+    kind = (raw.get("platform") or {}).get("kind")
+    placeholders: list[str] = []
+    if not raw.get("coefficients"):
+        try:
+            names = model_for(str(kind)).all_names
+        except ValueError as exc:
+            raise IdentificationError(f"{path}: platform.kind: {exc}") from None
+        raw["coefficients"] = {n: {"value": 0.0, "sigma": 0.0} for n in names}
+        placeholders = list(names)
+    try:
+        cfg = parse_platform_config(raw, str(path))
+    except ConfigError as exc:
+        raise IdentificationError(str(exc)) from exc
+    return dataclasses.replace(cfg, extra={PLACEHOLDER: tuple(placeholders)})
+
+
+def check_inputs(
+    fi: FlightInputs, window: tuple[float, float], min_duration_s: float, min_gnss: int = 10
+) -> None:
+    """Bad-input checks: GNSS present, window long enough, manoeuvres flown."""
+    lo, hi = window
+    n_gnss = int(np.count_nonzero((fi.gnss_t >= lo) & (fi.gnss_t <= hi)))
+    if n_gnss < min_gnss:
+        raise IdentificationError(
+            f"{fi.label}: only {n_gnss} GNSS fixes in the window [{lo:.1f}, {hi:.1f}] s; "
+            f"identification needs a flight with GNSS (at least {min_gnss} fixes)"
+        )
+    if hi - lo < min_duration_s:
+        raise IdentificationError(
+            f"{fi.label}: window [{lo:.1f}, {hi:.1f}] s is {hi - lo:.1f} s long; "
+            f"identification needs at least {min_duration_s:.0f} s of flight"
+        )
+    sel = (fi.t_imu >= lo) & (fi.t_imu <= hi)
+    csel = (fi.cmd_t >= lo) & (fi.cmd_t <= hi)
+    rate_std = float(np.max(np.std(fi.w_imu[sel], axis=0))) if np.any(sel) else 0.0
+    surf = fi.u[csel, 1:]
+    cmd_std = float(np.max(np.std(surf, axis=0))) if surf.size else 0.0
+    if rate_std < 0.02 and cmd_std < 0.01:
+        raise IdentificationError(
+            f"{fi.label}: no manoeuvres in [{lo:.1f}, {hi:.1f}] s (body-rate std {rate_std:.4f} rad/s, "
+            f"surface-command std {cmd_std:.4f}); fly level flight at several speeds, orbits and "
+            "figure-eights with control doublets"
+        )
+
+
+def flight_window(fi: FlightInputs, window: tuple[float, float] | None) -> tuple[float, float]:
+    """The window clipped to the data present (seconds after the flight start)."""
+    lo = max(
+        float(fi.t_imu[0]), float(fi.nav_t[0]), float(fi.cmd_t[0]) if fi.cmd_t.size else -np.inf
+    )
+    hi = min(float(fi.t_imu[-1]), float(fi.nav_t[-1]))
+    if window is not None:
+        lo, hi = max(lo, window[0]), min(hi, window[1])
+    if hi <= lo:
+        raise IdentificationError(
+            f"{fi.label}: window {window} has no data (flight {lo:.1f}..{hi:.1f} s)"
+        )
+    return lo, hi
+
+
+def identify(
+    fi: FlightInputs,
+    cfg: PlatformConfig,
+    window: tuple[float, float] | None = None,
+    *,
+    min_duration_s: float = 30.0,
+    wind_segment_s: float = 120.0,
+    actuator_source: str = "commands",
+    rel_limit: float = 0.5,
+) -> Identification:
+    """Identify the coefficients of ``cfg``'s platform kind and the wind from a flight."""
+    model = model_for(cfg.kind)
+    if fi.u.ndim != 2 or fi.u.shape[1] != model.n_act:
+        raise IdentificationError(
+            f"{fi.label}: commands have shape {fi.u.shape}, platform kind {cfg.kind!r} needs {model.n_act} channels"
+        )
+    win = flight_window(fi, window)
+    check_inputs(fi, win, min_duration_s)
+    s = prepare(fi, cfg, win, actuator_source=actuator_source)
+    res = fit(s, cfg, model, wind_segment_s=wind_segment_s)
+    reps = coefficient_reports(res, cfg, rel_limit)
+    label = Path(fi.label).name
+    return Identification(
+        res, reps, text_report(res, reps, label), coefficients_yaml(reps, cfg, label), win
+    )

@@ -1,0 +1,70 @@
+"""``vdmnav identify FLIGHT --platform CONFIG [--window START:END] -o COEFFS.yaml``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from vdm_estimator.identify.api import identify, load_identification_config
+from vdm_estimator.identify.preprocess import IdentificationError
+
+
+def parse_window(text: str | None) -> tuple[float, float] | None:
+    """``START:END`` in seconds after the flight start (either side may be empty)."""
+    if text is None:
+        return None
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise IdentificationError(f"--window {text!r}: expected START:END in seconds")
+    try:
+        lo = float(parts[0]) if parts[0].strip() else float("-inf")
+        hi = float(parts[1]) if parts[1].strip() else float("inf")
+    except ValueError:
+        raise IdentificationError(f"--window {text!r}: START and END must be numbers (s)") from None
+    if not hi > lo:
+        raise IdentificationError(f"--window {text!r}: END must be after START")
+    return lo, hi
+
+
+def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register the ``identify`` subcommand."""
+    p = subparsers.add_parser(
+        "identify", help="identify a platform's aerodynamic coefficients from a flight with GNSS"
+    )
+    p.add_argument("flight", type=Path, help="flight log (.mcap)")
+    p.add_argument("--platform", required=True, help="platform config (name or YAML path)")
+    p.add_argument("--window", default=None, help="START:END seconds after flight start")
+    p.add_argument("-o", "--output", type=Path, default=None, help="output YAML (coefficients:)")
+    p.add_argument("--wind-segment", type=float, default=120.0, help="wind segment length [s]")
+    p.add_argument("--min-duration", type=float, default=30.0, help="shortest window [s]")
+    p.add_argument(
+        "--actuators", choices=("commands", "reference"), default="commands",
+        help="actuator states from the commands via eq. (5) (default) or the log's reference",
+    )  # fmt: skip
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run identification; prints the report; writes the YAML section. 0 ok, 2 bad input."""
+    from vdm_estimator.identify.flight import load_flight
+
+    try:
+        cfg = load_identification_config(args.platform)
+        fi = load_flight(args.flight)
+        res = identify(
+            fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,
+            wind_segment_s=args.wind_segment, actuator_source=args.actuators,
+        )  # fmt: skip
+    except IdentificationError as exc:
+        print(f"vdmnav identify: error: {exc}", file=sys.stderr)
+        return 2
+    print(res.report)
+    if args.output is not None:
+        args.output.write_text(
+            f"# vdmnav identify {args.flight} --platform {args.platform} window "
+            f"{res.window[0]:.1f}:{res.window[1]:.1f} s (navigation source: {fi.nav_source})\n"
+            + res.yaml_text
+        )
+        print(f"wrote {args.output}")
+    return 0

@@ -1,0 +1,182 @@
+"""Flight data -> time-aligned samples for identification.
+
+Inputs are plain arrays (:class:`FlightInputs`), filled from a flight log by
+:mod:`vdm_estimator.identify.flight` or built directly by tests.  :func:`prepare` produces
+:class:`Samples` on a decimated IMU time grid:
+
+* rates and specific force smoothed by a Savitzky-Golay filter, the angular acceleration
+  ``omega_dot`` as its first derivative;
+* the IMU lever-arm effect of eq. (17) removed: ``f_b = f_imu - (Omega_dot + Omega Omega) r_bI``;
+* velocity and attitude from the navigation source (reference or INS/GNSS) interpolated;
+* actuator states from the commands through eq. (5) (first-order lag, zero-order-hold command,
+  exact discretisation), or from reference actuator states when asked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy.signal import lfilter, lfilter_zi, savgol_filter
+
+from vdm_estimator.config import PlatformConfig
+
+Arr = npt.NDArray[np.float64]
+
+
+class IdentificationError(ValueError):
+    """Bad input for identification (names what is wrong and where)."""
+
+
+@dataclass
+class FlightInputs:
+    """Raw flight arrays; times in seconds from a common origin (GPS time).
+
+    t_imu (N,), f_imu (N, 3) [m/s^2], w_imu (N, 3) [rad/s] at the IMU (interval end stamps,
+    ``imu_dt`` the averaging interval [s]); nav_t (M,), v_n (M, 3), q_nb (M, 4) from the
+    navigation source; cmd_t (K,), u (K, n_u) normalised commands; gnss_t (G,) GNSS fix times.
+    """
+
+    t_imu: Arr
+    f_imu: Arr
+    w_imu: Arr
+    nav_t: Arr
+    v_n: Arr
+    q_nb: Arr
+    cmd_t: Arr
+    u: Arr
+    gnss_t: Arr
+    imu_dt: float = 0.0
+    act_ref: Arr | None = None  #: (M, n_act) reference actuator states at nav_t
+    wind_ref: Arr | None = None  #: (M, 3) reference wind at nav_t [m/s]
+    nav_source: str = "reference"
+    truth: dict[str, float] = field(default_factory=dict)
+    label: str = "<memory>"
+
+
+@dataclass
+class Samples:
+    """Aligned samples (N on the decimated grid): t [s], v_n, R_nb (N, 3, 3), omega, omega_dot,
+    f_b (at the centre of mass), act (N, n_act), wind_ref (N, 3) or None."""
+
+    t: Arr
+    v_n: Arr
+    R_nb: Arr
+    omega: Arr
+    omega_dot: Arr
+    f_b: Arr
+    act: Arr
+    wind_ref: Arr | None
+
+
+def quat_to_dcm_many(q: Arr) -> Arr:
+    """``R_nb`` (N, 3, 3) from scalar-first Hamilton quaternions ``q`` (N, 4)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    q0, q1, q2, q3 = q.T
+    R = np.empty((q.shape[0], 3, 3))
+    R[:, 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    R[:, 0, 1] = 2 * (q1 * q2 - q0 * q3)
+    R[:, 0, 2] = 2 * (q1 * q3 + q0 * q2)
+    R[:, 1, 0] = 2 * (q1 * q2 + q0 * q3)
+    R[:, 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    R[:, 1, 2] = 2 * (q2 * q3 - q0 * q1)
+    R[:, 2, 0] = 2 * (q1 * q3 - q0 * q2)
+    R[:, 2, 1] = 2 * (q2 * q3 + q0 * q1)
+    R[:, 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    return R
+
+
+def _interp(t: Arr, tp: Arr, xp: Arr) -> Arr:
+    return np.stack([np.interp(t, tp, xp[:, k]) for k in range(xp.shape[1])], axis=1)
+
+
+def _interp_quat(t: Arr, tp: Arr, q: Arr) -> Arr:
+    q = q.copy()
+    flip = np.sum(q[1:] * q[:-1], axis=1) < 0.0
+    sign = np.cumprod(np.concatenate([[1.0], np.where(flip, -1.0, 1.0)]))
+    qi = _interp(t, tp, q * sign[:, None])
+    return qi / np.linalg.norm(qi, axis=1, keepdims=True)
+
+
+def simulate_actuators(t: Arr, cmd_t: Arr, u: Arr, cfg: PlatformConfig) -> Arr:
+    """Actuator states (len(t), n_act) from commands through eq. (5).
+
+    ``a_dot = (gain u + offset - a) / tau`` with the command held between samples; exact
+    discretisation on the (uniform) grid ``t``; starts in equilibrium with the first command.
+    """
+    if u.shape[1] != len(cfg.actuators):
+        raise IdentificationError(
+            f"commands have {u.shape[1]} channels, config {cfg.path} has {len(cfg.actuators)} "
+            f"actuators ({', '.join(cfg.command_names)})"
+        )
+    idx = np.clip(np.searchsorted(cmd_t, t, side="right") - 1, 0, cmd_t.size - 1)
+    held = u[idx]
+    dt = float(np.median(np.diff(t)))
+    out = np.empty((t.size, u.shape[1]))
+    for j, a in enumerate(cfg.actuators):
+        target = a.gain * held[:, j] + a.offset
+        e = np.exp(-dt / a.tau)
+        # a[k] = e a[k-1] + (1 - e) target[k-1]: the command at t[k] acts after t[k].
+        b, den = [0.0, 1.0 - e], [1.0, -e]
+        out[:, j], _ = lfilter(b, den, target, zi=lfilter_zi(b, den) * target[0])
+    return out
+
+
+def _savgol_window(dt: float, span_s: float) -> int:
+    w = max(5, int(round(span_s / dt)) | 1)
+    return w
+
+
+def prepare(
+    fi: FlightInputs,
+    cfg: PlatformConfig,
+    window: tuple[float, float] | None = None,
+    rate_hz: float = 25.0,
+    smooth_s: float = 0.06,
+    actuator_source: str = "commands",
+) -> Samples:
+    """Aligned, smoothed, lever-arm corrected samples over ``window`` (seconds, inclusive).
+
+    Raises :class:`IdentificationError` for missing streams or a window without data.
+    """
+    t_mid = fi.t_imu - 0.5 * fi.imu_dt
+    lo, hi = window if window is not None else (-np.inf, np.inf)
+    lo = max(lo, fi.nav_t[0] if fi.nav_t.size else np.inf, fi.cmd_t[0] if fi.cmd_t.size else lo)
+    hi = min(hi, fi.nav_t[-1] if fi.nav_t.size else -np.inf)
+    sel = (t_mid >= lo) & (t_mid <= hi)
+    if np.count_nonzero(sel) < 20:
+        raise IdentificationError(
+            f"{fi.label}: fewer than 20 IMU samples with navigation data in the window "
+            f"[{lo:.1f}, {hi:.1f}] s"
+        )
+    t = t_mid[sel]
+    dt = float(np.median(np.diff(t)))
+    w = _savgol_window(dt, smooth_s)
+    if w >= t.size:
+        raise IdentificationError(f"{fi.label}: window too short for smoothing ({t.size} samples)")
+    omega = savgol_filter(fi.w_imu[sel], w, 3, axis=0)
+    omega_dot = savgol_filter(fi.w_imu[sel], w, 3, deriv=1, delta=dt, axis=0)
+    f_imu = savgol_filter(fi.f_imu[sel], w, 3, axis=0)
+    r = np.asarray(cfg.r_bI)
+    f_b = f_imu - np.cross(omega_dot, r) - np.cross(omega, np.cross(omega, r))
+    if actuator_source == "reference":
+        if fi.act_ref is None:
+            raise IdentificationError(f"{fi.label}: no reference actuator states in the flight")
+        act = _interp(t, fi.nav_t, fi.act_ref)[:, : len(cfg.actuators)]
+    else:
+        act = simulate_actuators(t, fi.cmd_t, fi.u, cfg)
+    step = max(1, int(round(1.0 / (rate_hz * dt))))
+    k = slice(w // 2, t.size - w // 2, step)  # drop the filter's edge samples
+    tk = t[k]
+    wind = None if fi.wind_ref is None else _interp(tk, fi.nav_t, fi.wind_ref)
+    return Samples(
+        t=tk,
+        v_n=_interp(tk, fi.nav_t, fi.v_n),
+        R_nb=quat_to_dcm_many(_interp_quat(tk, fi.nav_t, fi.q_nb)),
+        omega=omega[k],
+        omega_dot=omega_dot[k],
+        f_b=f_b[k],
+        act=act[k],
+        wind_ref=wind,
+    )

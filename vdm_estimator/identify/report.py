@@ -1,0 +1,141 @@
+"""Fit report, excitation analysis and the output YAML section.
+
+A coefficient is *not determined* when its 1-sigma is larger than ``rel_limit`` times its
+magnitude (or than its a-priori sigma, when the config gives one).  The manoeuvres that excite
+each term follow Laupre and Skaloud (2020): a combination of level flight at several speeds,
+orbits and figure-eights, plus control doublets.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import yaml
+
+from vdm_estimator.config import PlatformConfig
+from vdm_estimator.identify.solver import FitResult
+
+HINTS: dict[str, str] = {
+    "C_FT": "throttle steps in level flight at several airspeeds (separates thrust from drag)",
+    "C_Fx": "level flight at several airspeeds, climbs and descents (alpha range)",
+    "beta": "figure-eights and rudder/aileron doublets (sideslip excitation)",
+    "C_Fy": "figure-eights and rudder doublets (sideslip excitation)",
+    "C_Fz": "level flight at several airspeeds and pull-ups (alpha range)",
+    "_da": "aileron (differential elevon) doublets, orbits in both directions",
+    "_de": "elevator (symmetric elevon) doublets, pull-ups",
+    "_dr": "rudder doublets, figure-eights",
+    "_wx": "roll doublets, orbit entries and exits",
+    "_wy": "pitch doublets, pull-ups",
+    "_wz": "orbits and figure-eights (sustained yaw rate)",
+    "_alpha": "level flight at several airspeeds (alpha range)",
+    "0": "long straight level segments in both directions (trim terms)",
+    "1": "long straight level segments in both directions (trim terms)",
+}
+
+
+def manoeuvre_hint(name: str) -> str:
+    """The manoeuvre that excites a coefficient (Laupre & Skaloud 2020 combinations)."""
+    for key in ("C_FT", "beta", "_da", "_de", "_dr", "_wx", "_wy", "_wz", "_alpha"):
+        if key in name:
+            return HINTS[key]
+    for key in ("C_Fx", "C_Fy", "C_Fz"):
+        if name.startswith(key):
+            return HINTS[key]
+    return HINTS["0"]
+
+
+@dataclass(frozen=True)
+class CoefReport:
+    """One coefficient: estimate, 1-sigma, a-priori value/sigma, relative sigma, determined."""
+
+    name: str
+    value: float
+    sigma: float
+    prior: float
+    prior_sigma: float
+    rel_sigma: float
+    determined: bool
+
+
+def coefficient_reports(
+    res: FitResult, cfg: PlatformConfig, rel_limit: float = 0.5
+) -> list[CoefReport]:
+    """Per-coefficient determination verdicts."""
+    placeholders = set(cfg.extra.get("placeholder_coefficients", ()))
+    prior = {c.name: c for c in cfg.coefficients if c.name not in placeholders}
+    out = []
+    for name, value in res.values().items():
+        sigma = res.sigmas()[name]
+        p = prior.get(name)
+        pv, ps = (p.value, p.sigma) if p is not None else (float("nan"), float("nan"))
+        scale = max(abs(value), abs(pv) if np.isfinite(pv) else 0.0, 1e-6)
+        rel = sigma / scale
+        ok = rel <= rel_limit and not (np.isfinite(ps) and ps > 0 and sigma > ps)
+        out.append(CoefReport(name, value, sigma, pv, ps, rel, bool(ok)))
+    return out
+
+
+def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
+    """Human-readable fit and excitation report."""
+    lines = [f"identification of {label}: {res.n_samples} samples"]
+    lines.append("equation  rms          explained  cond      outliers  ar1-inflation")
+    unit = {"force": "N", "Mx": "N m", "My": "N m", "Mz": "N m"}
+    for g in res.groups.values():
+        lines.append(
+            f"{g.group:8s}  {g.rms:9.4g} {unit[g.group]:3s} {g.explained:9.5f}  {g.cond:8.3g}  "
+            f"{100 * g.outlier_fraction:6.1f} %  {g.inflation:6.2f}"
+        )
+    for k, (w, s) in enumerate(zip(res.wind, res.wind_sigma, strict=True)):
+        lines.append(
+            f"wind segment {k} [{res.seg_edges[k]:.1f}, {res.seg_edges[k + 1]:.1f}] s: "
+            f"N {w[0]:.2f}+-{s[0]:.2f}  E {w[1]:.2f}+-{s[1]:.2f}  D {w[2]:.2f}+-{s[2]:.2f} m/s"
+        )
+    lines.append("coefficient   value        sigma       prior        rel.sigma  determined")
+    for r in reps:
+        lines.append(
+            f"{r.name:12s} {r.value: .5g}  {r.sigma:.3g}  {r.prior: .5g}  {r.rel_sigma:8.3f}  "
+            f"{'yes' if r.determined else 'NO'}"
+        )
+    bad = [r for r in reps if not r.determined]
+    if bad:
+        lines.append("not determined by this flight; fly:")
+        for r in bad:
+            lines.append(f"  {r.name}: {manoeuvre_hint(r.name)}")
+    return "\n".join(lines)
+
+
+def coefficients_yaml(
+    reps: list[CoefReport], cfg: PlatformConfig, label: str, keep_prior_if_undetermined: bool = True
+) -> str:
+    """The ``coefficients:`` section in the platform config's format (value, sigma, unit,
+    description, source).  Undetermined coefficients keep their a-priori value and sigma when
+    the config has one (so the section is a usable prior for navigation)."""
+    units = _prior_fields(cfg, "unit")
+    descs = _prior_fields(cfg, "description")
+    table: dict[str, dict[str, object]] = {}
+    for r in reps:
+        keep = keep_prior_if_undetermined and not r.determined and np.isfinite(r.prior)
+        value, sigma = (r.prior, r.prior_sigma) if keep else (r.value, r.sigma)
+        src = (
+            f"a priori (not determined by {label}: rel. sigma {r.rel_sigma:.2f})"
+            if keep
+            else f"vdmnav identify {label}" + ("" if r.determined else " (NOT DETERMINED)")
+        )
+        table[r.name] = {
+            "value": float(f"{value:.6g}"), "sigma": float(f"{sigma:.4g}"),
+            "unit": units.get(r.name, "-"), "description": descs.get(r.name, r.name), "source": src,
+        }  # fmt: skip
+    return yaml.safe_dump(
+        {"coefficients": table}, sort_keys=False, default_flow_style=None, width=200
+    )
+
+
+def _prior_fields(cfg: PlatformConfig, key: str) -> dict[str, str]:
+    """Per-coefficient ``unit`` / ``description`` from the config's raw YAML (if readable)."""
+    try:
+        with open(cfg.path) as fh:
+            raw = yaml.safe_load(fh)
+        return {str(k): str(v.get(key, "")) for k, v in (raw.get("coefficients") or {}).items()}
+    except (OSError, AttributeError, yaml.YAMLError):
+        return {}
