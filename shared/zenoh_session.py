@@ -51,6 +51,7 @@ class ZenohSettings:
     connect: tuple[str, ...] = (DEFAULT_ROUTER,)
     multicast_scouting: bool = False
     extra: tuple[tuple[str, str], ...] = field(default_factory=tuple)
+    file: str | None = None  # a zenoh json5 config file used as the base
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -61,13 +62,21 @@ class ZenohSettings:
 
     def to_config(self) -> zenoh.Config:
         """Build a :class:`zenoh.Config` from these settings."""
-        cfg = zenoh.Config()
-        cfg.insert_json5("mode", json.dumps(self.mode))
+        try:
+            cfg = zenoh.Config.from_file(self.file) if self.file else zenoh.Config()
+        except Exception as exc:  # zenoh raises ZError with the parser's text
+            raise ZenohSettingsError(f"zenoh config file {self.file}: {exc}") from exc
+        # with a file as the base, only settings that differ from the defaults override it
+        base = ZenohSettings() if self.file else None
+        if base is None or self.mode != base.mode:
+            cfg.insert_json5("mode", json.dumps(self.mode))
         # a client has no listener; routers and peers always get explicit ones
-        if self.mode != "client":
+        if self.mode != "client" and (base is None or self.listen != base.listen):
             cfg.insert_json5("listen/endpoints", json.dumps(list(self.listen)))
-        cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
-        cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
+        if base is None or self.connect != base.connect:
+            cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
+        if base is None or self.multicast_scouting != base.multicast_scouting:
+            cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
         for path, value in self.extra:
             try:
                 cfg.insert_json5(path, value)
@@ -84,12 +93,16 @@ def _as_endpoints(name: str, value: Any) -> tuple[str, ...]:
     return tuple(value)
 
 
-def settings_from_mapping(data: Mapping[str, Any], base: ZenohSettings | None = None) -> ZenohSettings:
+def settings_from_mapping(
+    data: Mapping[str, Any], base: ZenohSettings | None = None
+) -> ZenohSettings:
     """Settings from a ``zenoh:`` YAML mapping, overriding ``base`` (default settings)."""
     s = base or ZenohSettings()
-    unknown = set(data) - {"mode", "listen", "connect", "multicast_scouting", "cfg"}
+    unknown = set(data) - {"mode", "listen", "connect", "multicast_scouting", "cfg", "file"}
     if unknown:
         raise ZenohSettingsError(f"zenoh: unknown keys {sorted(unknown)}")
+    if "file" in data:
+        s = replace(s, file=str(data["file"]))
     if "mode" in data:
         s = replace(s, mode=str(data["mode"]))
     if "listen" in data:
@@ -124,6 +137,9 @@ def add_zenoh_args(parser: argparse.ArgumentParser) -> None:
     """Add ``--config --mode --listen --connect --multicast-scouting --cfg`` to a parser."""
     g = parser.add_argument_group("zenoh")
     g.add_argument("--config", help="YAML file with a 'zenoh:' section (and service options)")
+    g.add_argument(
+        "--zenoh-config", metavar="JSON5", help="zenoh json5 config file (base; flags override)"
+    )
     g.add_argument("--mode", choices=MODES, help="zenoh mode (default peer)")
     g.add_argument("--listen", action="append", metavar="ENDPOINT", help="listen endpoint")
     g.add_argument("--connect", action="append", metavar="ENDPOINT", help="connect endpoint")
@@ -142,6 +158,8 @@ def settings_from_args(args: argparse.Namespace) -> ZenohSettings:
     s = ZenohSettings()
     if getattr(args, "config", None):
         s = settings_from_mapping(load_yaml(args.config).get("zenoh") or {}, s)
+    if getattr(args, "zenoh_config", None):
+        s = replace(s, file=args.zenoh_config)
     if getattr(args, "mode", None):
         s = replace(s, mode=args.mode)
     if getattr(args, "listen", None):

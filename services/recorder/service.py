@@ -10,6 +10,7 @@ commands are in the ``cmd/gnss_outage`` channel).
 from __future__ import annotations
 
 import logging
+import time
 
 import zenoh
 
@@ -46,11 +47,18 @@ class Recorder(Service):
         self.counters["written"] += 1
 
 
+def output_path(template: str) -> str:
+    """``{time}`` in the output path becomes the UTC start time ``YYYYmmddTHHMMSSZ`` (so a
+    restarted recorder never overwrites a flight)."""
+    return template.replace("{time}", time.strftime("%Y%m%dT%H%M%SZ", time.gmtime()))
+
+
 def run(config: ServiceConfig, session: zenoh.Session) -> None:
     """Record until the stop event; the file is finished (summary written) on the way out."""
     out = config.get("output")
     if not out:
         raise ValueError("recorder: give -o FLIGHT (output .mcap path)")
+    out = output_path(str(out))
     info = FlightInfo(
         scenario=str(config.get("scenario", "recorded")),
         platform=str(config.get("platform", "unknown")),

@@ -1,0 +1,15 @@
+# /etc/vdmnav/onboard.yaml: shared by the onboard services (--config).
+vehicle: uav1
+zenoh:
+  mode: peer
+  listen: [tcp/127.0.0.1:0]
+  connect: [tcp/127.0.0.1:7447]
+  multicast_scouting: false
+ingest:
+  clock: system_time
+  servo_map: "3:throttle,1:surface,2:surface,4:surface"
+time_sync:
+  sigma_s: 0.002
+  forget: 0.9995
+recorder:
+  log_time: arrival

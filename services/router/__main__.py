@@ -1,0 +1,7 @@
+"""``python -m services.router``."""
+
+import sys
+
+from services.router import main
+
+sys.exit(main())
