@@ -14,7 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vdm_estimator.core.kernels import joseph_update
+from vdm_estimator.core.kernels import (
+    covariance_predict,
+    joseph_update,
+    normalise_quat,
+    rk4_combine,
+    rk4_stage,
+)
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
 
 
@@ -50,14 +56,11 @@ class EKF:
         self._I = np.eye(n_dx)
         self._dx = np.zeros(n_dx)
         self._x_new = np.zeros(n_x)
+        self._q0 = -1 if platform.quat is None else int(platform.quat.start)
 
     def _normalise_quat(self, x: Arr) -> None:
-        q = self.platform.quat
-        if q is not None:
-            nq = float(np.sqrt(x[q] @ x[q]))
-            if not np.isfinite(nq) or nq == 0.0:
-                raise FloatingPointError(f"EKF: invalid quaternion {x[q]!r}")
-            x[q] /= nq
+        if self._q0 >= 0:
+            normalise_quat(x, self._q0)
 
     def predict(self, u: Arr, dt: float) -> None:
         """Propagate ``x``, ``P`` over ``dt`` [s] with command ``u`` held (VDMNav eq. (1)-(6))."""
@@ -67,24 +70,16 @@ class EKF:
         pl.G(x, u, self._G)
         # RK4 of the nominal state
         pl.f(x, u, k[0])
-        np.multiply(k[0], 0.5 * dt, out=xt)
-        xt += x
+        rk4_stage(x, k[0], 0.5 * dt, xt)
         pl.f(xt, u, k[1])
-        np.multiply(k[1], 0.5 * dt, out=xt)
-        xt += x
+        rk4_stage(x, k[1], 0.5 * dt, xt)
         pl.f(xt, u, k[2])
-        np.multiply(k[2], dt, out=xt)
-        xt += x
+        rk4_stage(x, k[2], dt, xt)
         pl.f(xt, u, k[3])
-        x += (dt / 6.0) * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
-        self._normalise_quat(x)
-        # covariance
-        Fdt = self._F * dt
-        Phi = self._I + Fdt + 0.5 * (Fdt @ Fdt)
-        Gs = self._G * np.sqrt(pl.qc * dt)
-        P = Phi @ self.P @ Phi.T
-        P += Gs @ Gs.T
-        self.P = 0.5 * (P + P.T)
+        rk4_combine(x, k, dt, self._q0)
+        if not np.isfinite(x[0]):
+            raise FloatingPointError("EKF.predict: non-finite state")
+        covariance_predict(self.P, self._F, self._G, pl.qc, dt)
 
     def update(
         self, sensor: SensorModel, z: Arr, R: Arr, u: Arr, y: Arr, H: Arr, force: bool = False

@@ -26,15 +26,32 @@ from vdm_estimator.platforms.base import VdmPlatform, actuator_steady_state
 class ConventionalState(Protocol):
     """What the initialiser reads (``giinav.VdmInitialState`` has these fields)."""
 
-    t_ns: int
-    lla: Arr
-    v_n: Arr
-    q_nb: Arr
-    bias_f: Arr
-    bias_w: Arr
-    covariance: Arr
-    wind_n: Arr | None
-    wind_cov: Arr | None
+    @property
+    def t_ns(self) -> int: ...
+
+    @property
+    def lla(self) -> Arr: ...
+
+    @property
+    def v_n(self) -> Arr: ...
+
+    @property
+    def q_nb(self) -> Arr: ...
+
+    @property
+    def bias_f(self) -> Arr: ...
+
+    @property
+    def bias_w(self) -> Arr: ...
+
+    @property
+    def covariance(self) -> Arr: ...
+
+    @property
+    def wind_n(self) -> Arr | None: ...
+
+    @property
+    def wind_cov(self) -> Arr | None: ...
 
 
 _NAV_BLOCKS = (("pos", 0), ("vel", 3), ("att", 6), ("bias_f", 9), ("bias_w", 12))

@@ -60,3 +60,91 @@ def joseph_update(
             P[j, i] = v
     dx_out[:] = K @ y
     return True, nis
+
+
+@numba.njit(cache=True)
+def covariance_predict(P: Arr, F: Arr, G: Arr, qc: Arr, dt: float) -> None:  # pragma: no cover
+    """``P <- Phi P Phi^T + G diag(qc) G^T dt`` with ``Phi = I + F dt + F^2 dt^2 / 2``, in place.
+
+    Phi is stored row-sparse (the VDM Jacobian is mostly zeros), so the two products cost
+    ``O(nnz(Phi) n)`` instead of ``O(n^3)``. The result is symmetrised.
+    """
+    n = P.shape[0]
+    nw = G.shape[1]
+    Phi = np.zeros((n, n))
+    for i in range(n):
+        for k in range(n):
+            fik = F[i, k]
+            if fik != 0.0:
+                Phi[i, k] += fik * dt
+                for j in range(n):
+                    fkj = F[k, j]
+                    if fkj != 0.0:
+                        Phi[i, j] += 0.5 * dt * dt * fik * fkj
+        Phi[i, i] += 1.0
+    # row-sparse structure of Phi
+    cols = np.zeros((n, n), dtype=np.int64)
+    vals = np.zeros((n, n))
+    cnt = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        c = 0
+        for j in range(n):
+            if Phi[i, j] != 0.0:
+                cols[i, c] = j
+                vals[i, c] = Phi[i, j]
+                c += 1
+        cnt[i] = c
+    M = np.zeros((n, n))  # M = Phi P
+    for i in range(n):
+        for c in range(cnt[i]):
+            k = cols[i, c]
+            v = vals[i, c]
+            for j in range(n):
+                M[i, j] += v * P[k, j]
+    # P' = M Phi^T (upper triangle, mirrored)
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            for c in range(cnt[j]):
+                acc += M[i, cols[j, c]] * vals[j, c]
+            P[i, j] = acc
+            P[j, i] = acc
+    # + G diag(qc) G^T dt, column by column of the (sparse) G
+    rows = np.zeros(n, dtype=np.int64)
+    for w in range(nw):
+        r = 0
+        for i in range(n):
+            if G[i, w] != 0.0:
+                rows[r] = i
+                r += 1
+        s = qc[w] * dt
+        for a in range(r):
+            ia = rows[a]
+            ga = G[ia, w] * s
+            for b in range(r):
+                P[ia, rows[b]] += ga * G[rows[b], w]
+
+
+@numba.njit(cache=True)
+def rk4_combine(x: Arr, k: Arr, dt: float, q0: int) -> None:  # pragma: no cover - compiled
+    """``x += dt/6 (k0 + 2 k1 + 2 k2 + k3)``, then renormalise ``x[q0:q0+4]`` (q0 < 0: none)."""
+    c = dt / 6.0
+    for i in range(x.shape[0]):
+        x[i] += c * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    if q0 >= 0:
+        normalise_quat(x, q0)
+
+
+@numba.njit(cache=True)
+def rk4_stage(x: Arr, k: Arr, h: float, out: Arr) -> None:  # pragma: no cover - compiled
+    """``out = x + h k``."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h * k[i]
+
+
+@numba.njit(cache=True)
+def normalise_quat(x: Arr, q0: int) -> None:  # pragma: no cover - compiled
+    """Renormalise the quaternion ``x[q0:q0+4]`` in place."""
+    n = np.sqrt(x[q0] ** 2 + x[q0 + 1] ** 2 + x[q0 + 2] ** 2 + x[q0 + 3] ** 2)
+    for i in range(4):
+        x[q0 + i] /= n

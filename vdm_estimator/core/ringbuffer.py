@@ -124,6 +124,8 @@ class RingBuffer(Generic[T]):
 
     def drop_older_than(self, t_ns: int) -> int:
         """Remove samples with time < t_ns; returns how many were removed."""
+        if self._n == 0 or self._t[self._head] >= t_ns:
+            return 0
         k = self._lower_bound(t_ns)
         self._drop_front(k)
         return k
@@ -144,6 +146,8 @@ class RingBuffer(Generic[T]):
 
     def between(self, t_lo_ns: int, t_hi_ns: int) -> Iterator[tuple[int, T]]:
         """Samples with ``t_lo_ns <= t < t_hi_ns`` in time order."""
+        if self._n == 0 or self.t_at(self._n - 1) < t_lo_ns or self._t[self._head] >= t_hi_ns:
+            return
         i = self._lower_bound(t_lo_ns)
         while i < self._n and self.t_at(i) < t_hi_ns:
             yield self.t_at(i), self.value_at(i)

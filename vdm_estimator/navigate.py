@@ -1,0 +1,208 @@
+"""Offline runner: ``vdmnav navigate FLIGHT --config CONFIG --outage START:DURATION -o SOLUTION``.
+
+Replays a recorded flight in arrival order through the same code the services run: GiiNav (the
+conventional INS/GNSS filter) from the start, the VDM filter from GiiNav's in-air hand-over on.
+GNSS is withheld from both during the outages. The solution file is described in
+``docs/solution-format.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shared import keys
+from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSample, Message
+from vdm_estimator.config import PlatformConfig, load_platform_config
+from vdm_estimator.core.manager import ResourceManager
+from vdm_estimator.core.model import Arr
+from vdm_estimator.core.vdm import build_vdm
+from vdm_estimator.giinav.config import GiiNavConfig
+from vdm_estimator.giinav.navigator import GiiNav
+
+#: flight-log key suffix -> VDM stream name
+STREAMS = {
+    keys.IMU: "imu",
+    keys.GNSS_POS: "gnss_pos",
+    keys.GNSS_VEL: "gnss_vel",
+    keys.BARO: "baro",
+    keys.AIRSPEED: "airspeed",
+    keys.RPM: "rpm",
+}
+GNSS = (keys.GNSS_POS, keys.GNSS_VEL)
+N_PAD_X, N_PAD_DX = 64, 64
+
+
+@dataclass
+class _Recorder:
+    """Final (after back-propagation) VDM solution per epoch, and per-step timing."""
+
+    rows: dict[int, tuple[int, Arr, Arr, int]] = field(default_factory=dict)
+    step_t_ns: list[int] = field(default_factory=list)
+    step_epochs: list[int] = field(default_factory=list)
+    step_wall_s: list[float] = field(default_factory=list)
+    gii: list[tuple[int, Arr, Arr, Arr, Arr]] = field(default_factory=list)
+
+    def on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
+        x, P = rm.ekf.x, rm.ekf.P
+        self.rows[k] = (rm.t_ns, x.copy(), np.diag(P).copy(), x.shape[0])
+
+
+def in_outage(t_ns: int, outages: list[tuple[int, int]]) -> bool:
+    """True if ``t_ns`` lies in one of the ``[start, end)`` windows [GPS ns]."""
+    return any(a <= t_ns < b for a, b in outages)
+
+
+def run_navigation(
+    messages: Iterable[tuple[str, int, Message]],
+    cfg: PlatformConfig,
+    outages: list[tuple[int, int]],
+    reduce_after_s: float | None = None,
+    vdm_sensors: tuple[str, ...] | None = None,
+) -> dict[str, Any]:
+    """Run GiiNav and the VDM filter over ``(suffix, arrival_ns, msg)``; returns the solution
+    arrays (see ``docs/solution-format.md``)."""
+    lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
+    gii = GiiNav(GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
+    rec = _Recorder()
+    rm: ResourceManager | None = None
+    u_last: Arr | None = None
+    omega_last: Arr | None = None
+    tas_last: float | None = None
+    t_wall0 = time.perf_counter()
+    for suffix, now, msg in messages:
+        if suffix in GNSS and in_outage(msg.t_ns, outages):
+            continue
+        if isinstance(msg, ControlCommand):
+            u_last = np.array(msg.u, dtype=np.float64)
+            if rm is not None:
+                rm.push_command(msg.t_ns, u_last)
+        elif suffix in STREAMS:
+            _giinav(gii, msg, rec)
+            if isinstance(msg, ImuSample):
+                omega_last = np.array(msg.omega_b)
+            if isinstance(msg, Airspeed):
+                tas_last = msg.tas_mps
+            if rm is not None and STREAMS[suffix] in rm.streams:
+                z, R = rm.streams[STREAMS[suffix]].sensor.measurement(msg)
+                rm.push_measurement(STREAMS[suffix], msg.t_ns, z, R)
+        if rm is None and u_last is not None and gii.aligned and gii.ready_for_vdm():
+            init = gii.initial_state_for_vdm()
+            rm = build_vdm(cfg, init, u_last, omega_last, tas_last, vdm_sensors, reduce_after_s)
+            rm.on_epoch = rec.on_epoch
+        if rm is not None:
+            t = time.perf_counter()
+            n = rm.step(now)
+            if n:
+                rec.step_t_ns.append(now)
+                rec.step_epochs.append(n)
+                rec.step_wall_s.append(time.perf_counter() - t)
+    return _solution(rec, rm, time.perf_counter() - t_wall0)
+
+
+def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
+    if isinstance(msg, ImuSample):
+        if msg.t_ns > gii._t_ns:  # GiiNav requires increasing IMU time
+            gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
+            if gii.aligned:
+                s = gii.solution()
+                sig = np.sqrt(np.diag(s.covariance)[:3])
+                rec.gii.append((msg.t_ns, s.lla, s.v_n, s.q_nb, sig))
+    elif isinstance(msg, GnssPos):
+        gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), np.array(msg.sigma_ned))
+    elif isinstance(msg, GnssVel):
+        gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), np.array(msg.sigma_n))
+    elif isinstance(msg, Airspeed):
+        gii.process_airspeed(msg.t_ns, msg.tas_mps)
+
+
+def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict[str, Any]:
+    ks = sorted(rec.rows)
+    K = len(ks)
+    x = np.full((K, N_PAD_X), np.nan)
+    pd = np.full((K, N_PAD_DX), np.nan)
+    n_state = np.zeros(K, np.int64)
+    t_ns = np.zeros(K, np.int64)
+    for i, k in enumerate(ks):
+        t, xi, pi, n = rec.rows[k]
+        t_ns[i], n_state[i] = t, n
+        x[i, : xi.shape[0]] = xi
+        pd[i, : pi.shape[0]] = pi
+    g = rec.gii
+    out: dict[str, Any] = {
+        "t_ns": t_ns,
+        "state": x,
+        "cov_diag": pd,
+        "n_state": n_state,
+        "lla": x[:, 0:3],
+        "v_n": x[:, 3:6],
+        "q_nb": x[:, 6:10],
+        "step_t_ns": np.array(rec.step_t_ns, np.int64),
+        "step_epochs": np.array(rec.step_epochs, np.int64),
+        "step_wall_s": np.array(rec.step_wall_s),
+        "wall_s": np.array(wall_s),
+        "giinav_t_ns": np.array([r[0] for r in g], np.int64),
+        "giinav_lla": np.array([r[1] for r in g]).reshape(-1, 3),
+        "giinav_v_n": np.array([r[2] for r in g]).reshape(-1, 3),
+        "giinav_q_nb": np.array([r[3] for r in g]).reshape(-1, 4),
+        "giinav_sigma_pos": np.array([r[4] for r in g]).reshape(-1, 3),
+    }
+    if rm is not None:
+        st = rm.stats()
+        out["stats_names"] = np.array(list(st))
+        out["stats"] = np.array(
+            [[s.received, s.late, s.too_old, s.duplicate, s.accepted, s.rejected, s.missed]
+             for s in st.values()], np.int64)  # fmt: skip
+        out["switch_epochs"] = np.array([k for k, _ in rm.switch_log], np.int64)
+        out["n_rollbacks"] = np.array(rm.n_rollbacks)
+    return out
+
+
+def parse_outage(text: str) -> tuple[float, float]:
+    """``START:DURATION`` [s after the flight's t0] -> (start, duration)."""
+    try:
+        a, b = text.split(":")
+        start, dur = float(a), float(b)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--outage {text!r}: expected START:DURATION") from exc
+    if start < 0 or dur <= 0:
+        raise argparse.ArgumentTypeError(f"--outage {text!r}: need START >= 0, DURATION > 0")
+    return start, dur
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``navigate`` on an argparse sub-parser collection."""
+    p = subparsers.add_parser("navigate", help="run GiiNav + VDM over a recorded flight")
+    p.add_argument("flight", type=Path, help="flight log (.mcap)")
+    p.add_argument("--config", required=True, help="platform config (name or path)")
+    p.add_argument("--outage", action="append", type=parse_outage, default=None,
+                   metavar="START:DURATION", help="GNSS outage [s after t0]; repeatable; "
+                   "default: the flight's own outages")  # fmt: skip
+    p.add_argument("--reduce-after", type=float, default=None, help="override reduce_after_s")
+    p.add_argument("-o", "--output", type=Path, required=True, help="solution file (.npz)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry point of ``vdmnav navigate``."""
+    from shared.flightlog import read_flight
+
+    cfg = load_platform_config(args.config)
+    flight = read_flight(args.flight)
+    info = flight.info
+    spans = args.outage if args.outage is not None else list(info.outages)
+    outages = [(info.t0_ns + round(s * 1e9), info.t0_ns + round((s + d) * 1e9)) for s, d in spans]
+    sol = run_navigation(flight.messages(), cfg, outages, args.reduce_after)
+    sol["outages_ns"] = np.array(outages, np.int64).reshape(-1, 2)
+    sol["platform"] = np.array(cfg.name)
+    np.savez_compressed(args.output, **sol)
+    dur = info.duration_s
+    print(f"navigate: {len(sol['t_ns'])} VDM epochs, wall {float(sol['wall_s']):.1f} s "
+          f"({dur / max(float(sol['wall_s']), 1e-9):.0f}x real time) -> {args.output}")  # fmt: skip
+    return 0
