@@ -2,7 +2,7 @@
 name: mems
 rate_hz: 100
 gyro:
-  arw_deg_per_sqrt_h: 18.0          # 0.005 deg/s/sqrt(Hz) = 0.3 deg/sqrt(s) = 18 deg/sqrt(h)
+  arw_deg_per_sqrt_h: 0.3           # 0.005 deg/s/sqrt(Hz) = 0.005 deg/sqrt(s) = 0.3 deg/sqrt(h)
   bias_instability_deg_per_h: 31.0
   bias_tau_s: 200.0
   turn_on_sigma_deg_per_h: 720.0
