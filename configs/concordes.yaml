@@ -9,12 +9,12 @@ platform:
 
 airframe:
   mass: {value: 1.56, unit: kg, min: 0.1, max: 100, description: "take-off mass m_0 of eq. (8)", source: "Zagi, B&M App. E"}
-  Ixx: {value: 0.1147, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element xx", source: "Zagi Jx"}
-  Iyy: {value: 0.0576, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element yy", source: "Zagi Jy"}
-  Izz: {value: 0.1712, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element zz", source: "Zagi Jz"}
-  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xy", source: "symmetric airframe"}
-  Ixz: {value: -0.0015, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xz (= -Jxz)", source: "Zagi Jxz = 0.0015"}
-  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element yz", source: "symmetric airframe"}
+  Ixx: {value: 0.1147, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body x", source: "Zagi Jx"}
+  Iyy: {value: 0.0576, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body y", source: "Zagi Jy"}
+  Izz: {value: 0.1712, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body z", source: "Zagi Jz"}
+  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(x y dm)", source: "symmetric airframe"}
+  Ixz: {value: 0.0015, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(x z dm); tensor element is -Ixz", source: "Zagi Jxz = 0.0015"}
+  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(y z dm)", source: "symmetric airframe"}
   S: {value: 0.2589, unit: m^2, min: 0.01, max: 20, description: "wing surface", source: "Zagi"}
   b: {value: 1.4224, unit: m, min: 0.1, max: 20, description: "wing span", source: "Zagi"}
   c: {value: 0.3302, unit: m, min: 0.01, max: 5, description: "mean aerodynamic chord", source: "Zagi"}

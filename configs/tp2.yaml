@@ -10,12 +10,12 @@ platform:
 
 airframe:
   mass: {value: 11.0, unit: kg, min: 0.1, max: 100, description: "take-off mass m_0 of eq. (8)", source: "Aerosonde, B&M 2nd ed."}
-  Ixx: {value: 0.8244, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element xx", source: "Aerosonde Jx"}
-  Iyy: {value: 1.135, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element yy", source: "Aerosonde Jy"}
-  Izz: {value: 1.759, unit: kg m^2, min: 0.0, max: 100, description: "inertia tensor element zz", source: "Aerosonde Jz"}
-  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xy", source: "symmetric airframe"}
-  Ixz: {value: -0.1204, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element xz (= -Jxz)", source: "Aerosonde Jxz = 0.1204"}
-  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "inertia tensor element yz", source: "symmetric airframe"}
+  Ixx: {value: 0.8244, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body x", source: "Aerosonde Jx"}
+  Iyy: {value: 1.135, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body y", source: "Aerosonde Jy"}
+  Izz: {value: 1.759, unit: kg m^2, min: 0.0, max: 100, description: "moment of inertia about body z", source: "Aerosonde Jz"}
+  Ixy: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(x y dm)", source: "symmetric airframe"}
+  Ixz: {value: 0.1204, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(x z dm); tensor element is -Ixz", source: "Aerosonde Jxz = 0.1204"}
+  Iyz: {value: 0.0, unit: kg m^2, min: -100, max: 100, description: "product of inertia int(y z dm)", source: "symmetric airframe"}
   S: {value: 0.55, unit: m^2, min: 0.01, max: 20, description: "wing surface", source: "Aerosonde"}
   b: {value: 2.8956, unit: m, min: 0.1, max: 20, description: "wing span", source: "Aerosonde"}
   c: {value: 0.18994, unit: m, min: 0.01, max: 5, description: "mean aerodynamic chord", source: "Aerosonde"}

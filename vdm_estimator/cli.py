@@ -13,6 +13,7 @@ from collections.abc import Sequence
 SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.demo",
     "vdm_estimator.config_cli",
+    "vdm_estimator.codegen",
     "vdm_estimator.importers",
     "vdm_estimator.evaluation.cli",
 )

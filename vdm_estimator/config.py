@@ -93,7 +93,7 @@ class PlatformConfig:
     name: str
     kind: str
     mass: float
-    inertia: tuple[tuple[float, float, float], ...]
+    inertia: tuple[tuple[float, float, float], ...]  #: tensor I^b of eq. (4) [kg m^2]
     S: float
     b: float
     c: float
@@ -124,7 +124,9 @@ class PlatformConfig:
 
     def named_parameters(self) -> dict[str, float]:
         """Every scalar constant by the names the generated code uses (``P_NAMES``)."""
-        (ixx, ixy, ixz), (_, iyy, iyz), (_, _, izz) = self.inertia
+        # products of inertia are the negated off-diagonal tensor elements (conventions.md)
+        (ixx, nixy, nixz), (_, iyy, niyz), (_, _, izz) = self.inertia
+        ixy, ixz, iyz = -nixy, -nixz, -niyz
         out: dict[str, float] = {
             "m": self.mass, "Ixx": ixx, "Iyy": iyy, "Izz": izz, "Ixy": ixy, "Ixz": ixz,
             "Iyz": iyz, "S": self.S, "b": self.b, "c": self.c, "D": self.D, "rho": self.rho,
@@ -356,9 +358,9 @@ def _filter(r: _Reader) -> FilterConfig:
 def _inertia(r: _Reader) -> tuple[tuple[float, float, float], ...]:
     g = {k: r.number(f"airframe.{k}") for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
     tensor = (
-        (g["Ixx"], g["Ixy"], g["Ixz"]),
-        (g["Ixy"], g["Iyy"], g["Iyz"]),
-        (g["Ixz"], g["Iyz"], g["Izz"]),
+        (g["Ixx"], -g["Ixy"], -g["Ixz"]),
+        (-g["Ixy"], g["Iyy"], -g["Iyz"]),
+        (-g["Ixz"], -g["Iyz"], g["Izz"]),
     )
     if np.min(np.linalg.eigvalsh(np.array(tensor))) <= 0.0:
         raise r.err("airframe.I**", "inertia tensor is not positive definite")

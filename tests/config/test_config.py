@@ -95,7 +95,8 @@ def test_unreadable_file(tmp_path: Path) -> None:
 def test_param_vector_by_name_and_overrides() -> None:
     cfg = load_platform_config("tp2")
     p = cfg.param_vector(["m", "Ixz", "gain_de", "r_bG_z", "C_My_de"], {"C_My_de": -1.5})
-    assert p.tolist() == [11.0, -0.1204, 0.4363, -0.15, -1.5]
+    assert p.tolist() == [11.0, 0.1204, 0.4363, -0.15, -1.5]
+    assert cfg.inertia[0][2] == -0.1204  # tensor element = -product of inertia
     with pytest.raises(ConfigError, match="no value for parameter"):
         cfg.param_vector(["not_a_param"])
     cfg2 = cfg.with_coefficients({"C_Fz_alpha": -4.0})
