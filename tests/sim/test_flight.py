@@ -157,3 +157,22 @@ def test_cli_writes_a_short_delta_flight(tmp_path: Path) -> None:
     assert fl.info.outages == ()  # the outage at 45 s lies after the end
     assert len(_msgs(fl, keys.CC, ControlCommand)[0].u) == 3
     assert len(json.loads(fl.info.extra["vdm_truth_coefficients"])) == 14
+
+
+def test_imu_rate_option_and_bad_rate() -> None:
+    r = simulate("calm", SimSettings(duration_s=2.0, imu_rate_hz=200))
+    assert r.dt_store == pytest.approx(0.005) and len(r.store) == 401
+    fast = simulate("calm", SimSettings(duration_s=1.0, imu_rate_hz=1000))
+    assert fast.dt == pytest.approx(0.001) and len(fast.store) == 1001
+    with pytest.raises(ValueError, match="IMU rate 300 Hz"):
+        simulate("calm", SimSettings(duration_s=1.0, imu_rate_hz=300))
+    with pytest.raises(ValueError, match="baro.rate_hz 20.0 must divide the IMU rate 250"):
+        simulate("calm", SimSettings(duration_s=1.0, imu_rate_hz=250))
+
+
+def test_actuator_truth_in_vdm_form(short_flight: Path) -> None:
+    act = json.loads(read_flight(short_flight).info.extra["actuators_truth"])
+    assert [a["name"] for a in act] == ["n", "da", "de", "dr"]
+    assert 0.01 < act[0]["tau"] < 0.5 and act[0]["gain"] > 0.0
+    m = load_truth("tp2")
+    assert act[2]["offset"] == pytest.approx(m.param("off_2"))

@@ -26,7 +26,12 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         "--duration", type=float, default=None, help="duration [s] (default: scenario's)"
     )
     p.add_argument("--imu", default=None, help="IMU model: stim318, mems or a YAML path")
-    p.add_argument("--imu-rate", type=int, default=None, help="IMU rate [Hz] (100-500)")
+    p.add_argument(
+        "--imu-rate",
+        type=int,
+        default=None,
+        help="IMU rate [Hz], 100-2000, dividing 1e9 (default: the IMU model's)",
+    )
     p.add_argument("-o", "--output", type=Path, help="output flight log (.mcap)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     p.set_defaults(func=run)

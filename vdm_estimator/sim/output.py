@@ -36,7 +36,7 @@ from vdm_estimator.sim import sensors as sn
 from vdm_estimator.sim.clocks import stamp_ap_ns, time_sync_samples
 from vdm_estimator.sim.runner import SimRun
 from vdm_estimator.sim.scenarios import T0_GPS_S
-from vdm_estimator.sim.trim import vdm_truth_coefficients
+from vdm_estimator.sim.trim import actuator_truth, vdm_truth_coefficients
 
 SOURCE = "sim"
 Item = tuple[str, int, Message]  # (suffix, log_time_ns, message)
@@ -155,6 +155,7 @@ def flight_info(run: SimRun) -> FlightInfo:
         "truth_config": m.source,
         "vdm_truth_coefficients": json.dumps(coefs, sort_keys=True),
         "truth_parameters": json.dumps({n: float(v) for n, v in zip(L.P_NAMES, m.P, strict=True)}),
+        "actuators_truth": json.dumps(actuator_truth(m, tr)),
         "perturbation_fraction": repr(m.fraction),
         "trim": json.dumps(
             {

@@ -95,17 +95,18 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     imu_cfg = load_imu(st.imu or sc.imu)
     sens = load_sensors()
     imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
-    if st.sim_rate_hz % imu_rate or not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
+    sim_rate = max(st.sim_rate_hz, imu_rate)  # integrate at least at the IMU rate
+    if sim_rate % imu_rate or not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
         raise ValueError(
             f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000], divide 1e9 and divide "
-            f"the integration rate {st.sim_rate_hz} Hz"
+            f"the integration rate {sim_rate} Hz"
         )
     for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
         r = float(sens[grp]["rate_hz"])  # type: ignore[index]
         if imu_rate % r:
             raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
-    dt = 1.0 / st.sim_rate_hz
-    n_steps = int(round(duration * st.sim_rate_hz))
+    dt = 1.0 / sim_rate
+    n_steps = int(round(duration * sim_rate))
     r_wind, r_clock = _rngs(st.seed, 2)
     wind = wind_series(sc.wind, n_steps + 1, dt, model.airspeed, r_wind)
     lat0, lon0, ground = home_lla()
@@ -118,7 +119,7 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     tick = tick_steps(clock, n_steps, dt)
     s_ap = np.zeros(NS_AP)
     s_ap[S_HCMD] = h0
-    store_every = st.sim_rate_hz // imu_rate
+    store_every = sim_rate // imu_rate
     store, cmds, _, status = run_loop(
         tr.x, tr.u, model.P, AP, legs, s_ap, wind, tick, dt, 1.0 / clock.rate_hz,
         store_every, ground + 5.0,

@@ -22,6 +22,7 @@ from vdm_estimator.sim.dynamics import derivative
 from vdm_estimator.sim.truth_model import (
     aero_coefficients,
     air_density,
+    motor_accel,
     prop_thrust_torque,
     throttle_for_speed,
 )
@@ -183,3 +184,41 @@ def vdm_truth_coefficients(m: TruthModel, tr: Trim, n_samples: int = 3000,
         _fit(s, "My", ["one", "de", "qt", "alpha"]), _fit(s, "Mz", ["dr", "rt", "beta"]),
     ])  # fmt: skip
     return dict(zip(VDM_NAMES_CONV, (float(v) for v in vals), strict=True))
+
+
+def _steady_speed(m: TruthModel, thr: float, V: float, rho: float) -> float:
+    """Propeller speed [rev/s] where the motor at throttle ``thr`` balances the torque."""
+    lo, hi = 1.0, 5.0 * m.param("V_max") / (m.param("KQ") * 2.0 * math.pi)
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        _, Q = prop_thrust_torque(mid, V, rho, m.P)
+        if motor_accel(mid, thr, Q, m.P) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def actuator_truth(m: TruthModel, tr: Trim) -> list[dict[str, float | str]]:
+    """Truth actuators in the VDM's eq. (5) form ``a_dot = (gain u + offset - a) / tau``.
+
+    Servos are exact (plus a rate limit). The motor is linearised at the trim airspeed: gain and
+    offset fit steady speeds for throttle 0.3..0.9, tau = -1 / (d n_dot / d n) at trim."""
+    rho = air_density(float(tr.x[2]), m.P[L.RHO0])
+    thr = np.linspace(0.3, 0.9, 7)
+    n_ss = np.array([_steady_speed(m, float(t), tr.airspeed, rho) for t in thr])
+    gain, offset = np.polyfit(thr, n_ss, 1)
+    eps = 1e-3 * tr.n
+
+    def ndot(n: float) -> float:
+        return float(motor_accel(n, tr.u[0], prop_thrust_torque(n, tr.airspeed, rho, m.P)[1], m.P))
+
+    tau = -2.0 * eps / (ndot(tr.n + eps) - ndot(tr.n - eps))
+    names = ("dL", "dR") if m.kind == "delta" else ("da", "de", "dr")
+    out: list[dict[str, float | str]] = [
+        {"name": "n", "tau": tau, "gain": float(gain), "offset": float(offset)}
+    ]
+    for k, name in enumerate(names):
+        out.append({"name": name, "tau": m.param("tau_servo"), "gain": m.param("defl_max"),
+                    "offset": m.param(f"off_{k + 1}"), "rate_limit": m.param("rate_servo")})  # fmt: skip
+    return out
