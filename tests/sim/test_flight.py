@@ -164,6 +164,7 @@ def test_imu_rate_option_and_bad_rate() -> None:
     assert r.dt_store == pytest.approx(0.005) and len(r.store) == 401
     fast = simulate("calm", SimSettings(duration_s=1.0, imu_rate_hz=1000))
     assert fast.dt == pytest.approx(0.001) and len(fast.store) == 1001
+    assert r.dt == pytest.approx(1.0 / 600.0)
     with pytest.raises(ValueError, match="IMU rate 300 Hz"):
         simulate("calm", SimSettings(duration_s=1.0, imu_rate_hz=300))
     with pytest.raises(ValueError, match="baro.rate_hz 20.0 must divide the IMU rate 250"):

@@ -95,12 +95,10 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     imu_cfg = load_imu(st.imu or sc.imu)
     sens = load_sensors()
     imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
-    sim_rate = max(st.sim_rate_hz, imu_rate)  # integrate at least at the IMU rate
-    if sim_rate % imu_rate or not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
-        raise ValueError(
-            f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000], divide 1e9 and divide "
-            f"the integration rate {sim_rate} Hz"
-        )
+    if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
+        raise ValueError(f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")
+    # integration rate: the smallest multiple of the IMU rate >= the requested one
+    sim_rate = imu_rate * max(1, math.ceil(st.sim_rate_hz / imu_rate))
     for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
         r = float(sens[grp]["rate_hz"])  # type: ignore[index]
         if imu_rate % r:

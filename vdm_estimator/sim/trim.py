@@ -220,5 +220,6 @@ def actuator_truth(m: TruthModel, tr: Trim) -> list[dict[str, float | str]]:
     ]
     for k, name in enumerate(names):
         out.append({"name": name, "tau": m.param("tau_servo"), "gain": m.param("defl_max"),
-                    "offset": m.param(f"off_{k + 1}"), "rate_limit": m.param("rate_servo")})  # fmt: skip
+                    "offset": m.param(f"off_{k + 1}"),
+                    "rate_limit": m.param("rate_servo")})  # fmt: skip
     return out
