@@ -97,3 +97,37 @@ def test_dryden_turbulence_levels(level: str) -> None:
     su, sw, _, _ = LEVELS[level]
     np.testing.assert_allclose(np.std(w, axis=0), [su, su, sw], rtol=0.1)
     assert np.mean(w[:, 0]) == pytest.approx(3.0, abs=0.5)  # ~4 sigma of a 4000-s mean
+
+
+def test_air_data_sensors_match_config(short_run: SimRun) -> None:
+    cfg = load_sensors()
+    rows = short_run.store
+    ca = copy.deepcopy(cfg["airspeed"])
+    ca["scale_sigma"] = 0.0
+    V_b = sn.air_relative_body(rows)
+    w = rows[:, L.ST_X + L.X_W : L.ST_X + L.X_W + 3]
+    tas = V_b[:, 0] + np.cross(w, short_run.model.r_bP)[:, 0]
+    va = sn.airspeed_samples(rows, short_run.model.r_bP, ca, np.random.default_rng(1))
+    assert np.std(va - tas) == pytest.approx(ca["white_sigma_mps"], rel=0.05)
+    assert np.mean(np.abs(tas - rows[:, L.ST_VA])) < 0.5  # pitot along x ~ airspeed
+    cb = copy.deepcopy(cfg["baro"])
+    hb = sn.baro_samples(rows, short_run.dt_store, cb, np.random.default_rng(2))
+    err = hb - rows[:, L.ST_X + 2]
+    assert np.std(np.diff(err)) / math.sqrt(2) == pytest.approx(cb["white_sigma_m"], rel=0.1)
+    rpm = sn.rpm_samples(rows, cfg["rpm"], np.random.default_rng(3))
+    e = rpm - 60.0 * rows[:, L.ST_X + L.X_A]
+    assert np.std(e) == pytest.approx(cfg["rpm"]["white_sigma_rpm"], rel=0.05)
+
+
+def test_vibration_grows_with_propeller_speed(short_run: SimRun) -> None:
+    cfg = load_imu("stim318")
+    c = _quiet(cfg, vibration__accel_broadband_m_s2=0.2)
+    f, _, _ = sn.imu_samples(short_run.store, short_run.dt_store, c, 60.0, np.random.default_rng(0))
+    f0, _ = sn.imu_truth(short_run.store, short_run.dt_store)
+    n = short_run.store[1:, L.ST_X + L.X_A]
+    e = np.linalg.norm(f - f0, axis=1)
+    hi, lo = n > np.quantile(n, 0.8), n < np.quantile(n, 0.2)
+    ratio = np.mean(e[hi]) / np.mean(e[lo])
+    expect = np.mean((n[hi] / 60.0) ** 2) / np.mean((n[lo] / 60.0) ** 2)
+    assert ratio == pytest.approx(expect, rel=0.15)
+    assert ratio > 1.1
