@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 from vdm_estimator.giinav.testing import Truth, generate, manoeuvring_profile
 
-LLA0 = np.array([np.radians(46.52), np.radians(6.63), 650.0])
-LEVER = np.array([0.4, 0.05, -0.25])
-WIND = (4.0, -3.0, 0.0)
+from .helpers import LEVER, LLA0, WIND
 
 
 @pytest.fixture(scope="session")

@@ -13,6 +13,10 @@ from vdm_estimator.giinav import GiiNav, GiiNavConfig, ImuNoise
 from vdm_estimator.giinav.baselines import in_outage
 from vdm_estimator.giinav.testing import SensorSim, Truth, sensor_events
 
+LLA0 = np.array([np.radians(46.52), np.radians(6.63), 650.0])
+LEVER = np.array([0.4, 0.05, -0.25])
+WIND = (4.0, -3.0, 0.0)
+
 
 @dataclass
 class Record:
@@ -44,7 +48,11 @@ def perturbed_start(truth: Truth, nav: GiiNav, seed: int, att_sigma: float = 0.0
 
 
 def run_flight(
-    truth: Truth, imu: ImuNoise, sim: SensorSim, cfg: GiiNavConfig, init_seed: int | None = 7,
+    truth: Truth,
+    imu: ImuNoise,
+    sim: SensorSim,
+    cfg: GiiNavConfig,
+    init_seed: int | None = 7,
     outages: Sequence[tuple[float, float]] = (),
 ) -> Record:
     """Run over the flight (``init_seed`` None: align in the air), sample once per second."""
@@ -84,8 +92,10 @@ def _record(nav: GiiNav, truth: Truth, k: int, rec: dict[str, list[np.ndarray]])
     dv = truth.v_n[k] - s.v_n
     da = quat_log(quat_mult(quat_conj(s.q_nb), truth.q_nb[k]))
     P = s.covariance
-    nees = [float(e @ np.linalg.solve(P[i : i + 3, i : i + 3], e))
-            for i, e in ((0, dp), (3, dv), (6, da))]
+    nees = [
+        float(e @ np.linalg.solve(P[i : i + 3, i : i + 3], e))
+        for i, e in ((0, dp), (3, dv), (6, da))
+    ]
     rec["t"].append(np.array((truth.t_ns[k] - truth.t_ns[0]) * 1e-9))
     rec["p"].append(dp)
     rec["v"].append(dv)

@@ -8,19 +8,29 @@ import numpy as np
 import pytest
 
 from shared.rotations import euler_from_quat
-from tests.giinav.conftest import LEVER, LLA0
-from tests.giinav.helpers import run_flight
 from vdm_estimator.giinav import GiiNavConfig, ImuNoise
 from vdm_estimator.giinav.align import InAirAligner
 from vdm_estimator.giinav.testing import (
-    FlightProfile, SensorSim, SmoothSteps, Truth, generate, sensor_events,
+    FlightProfile,
+    SensorSim,
+    SmoothSteps,
+    Truth,
+    generate,
+    sensor_events,
 )
+
+from .helpers import LEVER, LLA0, run_flight
 
 
 def _profile(psi0: float, turns: bool) -> FlightProfile:
     tr = ((5.0, 4.0, 0.12), (20.0, 4.0, -0.24), (35.0, 4.0, 0.12)) if turns else ()
-    return FlightProfile(SmoothSteps(24.0), SmoothSteps(0.0, ((3.0, 5.0, 0.04),)),
-                         SmoothSteps(0.0, tr), psi0=psi0, alpha0=0.03)
+    return FlightProfile(
+        SmoothSteps(24.0),
+        SmoothSteps(0.0, ((3.0, 5.0, 0.04),)),
+        SmoothSteps(0.0, tr),
+        psi0=psi0,
+        alpha0=0.03,
+    )
 
 
 def _align(truth: Truth) -> tuple[InAirAligner, float | None, list[float]]:
@@ -68,8 +78,13 @@ def test_straight_level_flight_does_not_claim_alignment() -> None:
 def test_navigator_aligns_in_air_and_hands_over(truth_wind: Truth) -> None:
     # Given GiiNav started in flight with no initial state
     imu = ImuNoise.low_cost_mems()
-    r = run_flight(truth_wind, imu, SensorSim(seed=5), GiiNavConfig(imu=imu,
-                   lever_gnss=tuple(LEVER)), init_seed=None)
+    r = run_flight(
+        truth_wind,
+        imu,
+        SensorSim(seed=5),
+        GiiNavConfig(imu=imu, lever_gnss=tuple(LEVER)),
+        init_seed=None,
+    )
     # Then it hands over to the EKF and converges to sub-degree attitude, sub-metre position
     assert r.t[0] <= 40.0
     late = r.t > r.t[0] + 60.0

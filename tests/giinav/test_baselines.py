@@ -8,13 +8,16 @@ import numpy as np
 import pytest
 
 from shared import earth
-from tests.giinav.conftest import LEVER, WIND
-from tests.giinav.helpers import Record, horiz, run_flight
 from vdm_estimator.giinav import GiiNavConfig, ImuNoise
 from vdm_estimator.giinav.baselines import (
-    RunResult, ins_coasting, run_events, wind_dead_reckoning,
+    RunResult,
+    ins_coasting,
+    run_events,
+    wind_dead_reckoning,
 )
 from vdm_estimator.giinav.testing import SensorSim, Truth, sensor_events
+
+from .helpers import LEVER, WIND, Record, horiz, run_flight
 
 OUT = (150.0, 270.0)  # 2-minute GNSS outage [s from start]
 IMU = ImuNoise.low_cost_mems()
@@ -32,8 +35,9 @@ def _budget(P: np.ndarray, t: float) -> float:
     sigma_p + sigma_v t + b_a t^2/2 + g dtheta t^2/2 + g b_g t^3/6 (attitude/bias sigmas)."""
     sd = np.sqrt(np.diag(P))
     g = 9.81
-    return float(sd[0] + sd[3] * t + 0.5 * sd[9] * t**2 + 0.5 * g * sd[6] * t**2
-                 + g * sd[12] * t**3 / 6.0)
+    return float(
+        sd[0] + sd[3] * t + 0.5 * sd[9] * t**2 + 0.5 * g * sd[6] * t**2 + g * sd[12] * t**3 / 6.0
+    )
 
 
 def test_ins_coasting_drift_matches_analytic_budget(ins_run: Record) -> None:

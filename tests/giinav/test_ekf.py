@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from tests.giinav.conftest import LEVER
-from tests.giinav.helpers import Record, horiz, run_flight
 from vdm_estimator.giinav import GiiNav, GiiNavConfig, ImuNoise
 from vdm_estimator.giinav.testing import SensorSim, Truth
+
+from .helpers import LEVER, Record, horiz, run_flight
 
 SIM = SensorSim(gnss_pos_sigma=(1.0, 1.0, 2.0), gnss_vel_sigma=0.05, seed=11)
 

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 from shared.rotations import quat_from_euler
-from vdm_estimator.giinav import _kernels as K
-from vdm_estimator.giinav import _meas_kernels as MK
-from vdm_estimator.giinav import measurements as M
+from vdm_estimator.giinav import _kernels as kern
+from vdm_estimator.giinav import _meas_kernels as mkern
+from vdm_estimator.giinav import measurements as meas
 
 LEVER = np.array([0.5, -0.2, -0.3])
 
 
 def _state() -> np.ndarray:
-    x = np.zeros(K.NX)
+    x = np.zeros(kern.NX)
     x[0:3] = [0.8, 0.1, 500.0]
     x[3:6] = [20.0, 3.0, -1.0]
     x[6:10] = quat_from_euler(0.3, 0.1, 2.0)
@@ -26,17 +26,19 @@ def _state() -> np.ndarray:
     return x
 
 
-def _predicted(model: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]],
-               x: np.ndarray) -> np.ndarray:
+def _predicted(
+    model: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]], x: np.ndarray
+) -> np.ndarray:
     # y = z - h(x)  =>  h(x) = -y for a fixed z
     return -model(x)[0]
 
 
 MODELS = {
-    "gnss_pos": lambda x: M.gnss_position(x, 18, np.array([0.8, 0.1, 510.0]), np.ones(3),
-                                          LEVER, 0.03),
-    "gnss_vel": lambda x: M.gnss_velocity(x, 18, np.array([20.0, 3.0, -1.0]), np.ones(3), LEVER),
-    "airspeed": lambda x: M.airspeed_and_sideslip(x, 18, 22.0, 0.5, 1.0),
+    "gnss_pos": lambda x: meas.gnss_position(
+        x, 18, np.array([0.8, 0.1, 510.0]), np.ones(3), LEVER, 0.03
+    ),
+    "gnss_vel": lambda x: meas.gnss_velocity(x, 18, np.array([20.0, 3.0, -1.0]), np.ones(3), LEVER),
+    "airspeed": lambda x: meas.airspeed_and_sideslip(x, 18, 22.0, 0.5, 1.0),
 }
 
 
@@ -51,8 +53,8 @@ def test_jacobian_matches_central_differences(name: str) -> None:
         xp, xm = x0.copy(), x0.copy()
         d = np.zeros(18)
         d[i] = eps
-        MK.inject_k(xp, d)
-        MK.inject_k(xm, -d)
+        mkern.inject_k(xp, d)
+        mkern.inject_k(xm, -d)
         J[:, i] = (_predicted(model, xp) - _predicted(model, xm)) / (2 * eps)
     # the velocity model neglects the (1e-7) dependence of omega_in on position/velocity
     assert np.allclose(J, H, atol=1e-5), np.abs(J - H).max()
@@ -62,11 +64,18 @@ def test_numba_models_equal_reference_models() -> None:
     x = _state()
     lla = x[0:3] + np.array([1e-6, 2e-6, 3.0])
     pairs = [
-        (M.gnss_position(x, 18, lla, np.ones(3), LEVER, 0.02),
-         MK.gnss_pos_k(x, 18, lla, np.ones(3), LEVER, 0.02)),
-        (M.gnss_velocity(x, 18, x[3:6] + 1, np.ones(3), LEVER),
-         MK.gnss_vel_k(x, 18, x[3:6] + 1, np.ones(3), LEVER)),
-        (M.airspeed_and_sideslip(x, 18, 22.0, 0.5, 1.0), MK.airspeed_k(x, 18, 22.0, 0.5, 1.0)),
+        (
+            meas.gnss_position(x, 18, lla, np.ones(3), LEVER, 0.02),
+            mkern.gnss_pos_k(x, 18, lla, np.ones(3), LEVER, 0.02),
+        ),
+        (
+            meas.gnss_velocity(x, 18, x[3:6] + 1, np.ones(3), LEVER),
+            mkern.gnss_vel_k(x, 18, x[3:6] + 1, np.ones(3), LEVER),
+        ),
+        (
+            meas.airspeed_and_sideslip(x, 18, 22.0, 0.5, 1.0),
+            mkern.airspeed_k(x, 18, 22.0, 0.5, 1.0),
+        ),
     ]
     for ref, fast in pairs:
         for a, b in zip(ref, fast, strict=True):
@@ -75,4 +84,4 @@ def test_numba_models_equal_reference_models() -> None:
 
 def test_airspeed_needs_wind_states() -> None:
     with pytest.raises(ValueError, match="wind states"):
-        M.airspeed_and_sideslip(_state(), 15, 20.0, 0.5, 1.0)
+        meas.airspeed_and_sideslip(_state(), 15, 20.0, 0.5, 1.0)

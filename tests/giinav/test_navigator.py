@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tests.giinav.conftest import LEVER
 from vdm_estimator.giinav import GiiNav, GiiNavConfig
 from vdm_estimator.giinav.testing import Truth
+
+from .helpers import LEVER
 
 
 def _feed(nav: GiiNav, truth: Truth, k0: int, k1: int) -> None:
@@ -34,8 +35,9 @@ def test_solution_before_alignment_is_flagged(truth_wind: Truth) -> None:
 def test_vdm_initial_state_after_airborne_hold(truth_wind: Truth) -> None:
     cfg = GiiNavConfig(lever_gnss=tuple(LEVER), airborne_speed=15.0, airborne_hold_s=5.0)
     nav = GiiNav(cfg)
-    nav.initialise(int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0],
-                   truth_wind.q_nb[0])
+    nav.initialise(
+        int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0], truth_wind.q_nb[0]
+    )
     _feed(nav, truth_wind, 0, 400)
     assert not nav.ready_for_vdm()  # 4 s < 5 s hold
     _feed(nav, truth_wind, 400, 700)
@@ -50,8 +52,9 @@ def test_vdm_initial_state_after_airborne_hold(truth_wind: Truth) -> None:
 
 def test_gnss_suppression_is_counted_and_coasts(truth_wind: Truth) -> None:
     nav = GiiNav(GiiNavConfig(lever_gnss=tuple(LEVER)))
-    nav.initialise(int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0],
-                   truth_wind.q_nb[0])
+    nav.initialise(
+        int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0], truth_wind.q_nb[0]
+    )
     nav.set_gnss_enabled(False)
     _feed(nav, truth_wind, 0, 300)
     assert nav.suppressed == 60 and "gnss_pos" not in nav.stats
@@ -64,8 +67,9 @@ def test_gnss_suppression_is_counted_and_coasts(truth_wind: Truth) -> None:
 
 def test_batch_imu_rejects_non_increasing_time(truth_wind: Truth) -> None:
     nav = GiiNav()
-    nav.initialise(int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0],
-                   truth_wind.q_nb[0])
+    nav.initialise(
+        int(truth_wind.t_ns[0]), truth_wind.lla[0], truth_wind.v_n[0], truth_wind.q_nb[0]
+    )
     t = truth_wind.t_ns[[2, 1, 3]]
     with pytest.raises(ValueError, match="not increasing"):
         nav.process_imu_batch(t, truth_wind.f_b[0:3], truth_wind.omega_b[0:3])

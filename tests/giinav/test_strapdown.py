@@ -6,25 +6,25 @@ import numpy as np
 
 from shared import earth
 from shared.rotations import quat_conj, quat_from_euler, quat_log, quat_mult, quat_to_dcm
-from vdm_estimator.giinav import _kernels as K
+from vdm_estimator.giinav import _kernels as kern
 from vdm_estimator.giinav.testing import Truth
 
 
 def _coast(truth: Truth, n: int | None = None) -> np.ndarray:
-    x = np.zeros(K.NX)
+    x = np.zeros(kern.NX)
     x[0:3], x[3:6], x[6:10] = truth.lla[0], truth.v_n[0], truth.q_nb[0]
     k = truth.f_b.shape[0] if n is None else n
     rows = np.empty((k, 7))
     rows[:, 0] = np.diff(truth.t_ns[: k + 1]) * 1e-9
     rows[:, 1:4], rows[:, 4:7] = truth.f_b[:k], truth.omega_b[:k]
-    K.propagate_k(x, np.eye(15), rows, 0.0, 0.0, False)
+    kern.propagate_k(x, np.eye(15), rows, 0.0, 0.0, False)
     return x
 
 
 def test_kernel_earth_matches_shared_earth() -> None:
     for lat, h in [(0.0, 0.0), (0.81, 650.0), (-1.2, 4000.0), (1.5, -50.0)]:
-        assert K.gravity_k(lat, h) == earth.normal_gravity(lat, h)
-        assert np.allclose(K.radii_k(lat), earth.radii(lat), rtol=0, atol=1e-9)
+        assert kern.gravity_k(lat, h) == earth.normal_gravity(lat, h)
+        assert np.allclose(kern.radii_k(lat), earth.radii(lat), rtol=0, atol=1e-9)
 
 
 def test_perfect_imu_coasts_8_minutes_within_metres(truth_coast: Truth) -> None:
@@ -47,22 +47,22 @@ def test_stationary_on_rotating_earth_stays_put() -> None:
     R = quat_to_dcm(q)
     f_b = R.T @ np.array([0.0, 0.0, -earth.normal_gravity(lat, h)])
     w_b = R.T @ earth.omega_ie_n(lat)
-    x = np.zeros(K.NX)
+    x = np.zeros(kern.NX)
     x[0:3], x[6:10] = [lat, 0.3, h], q
     rows = np.tile(np.concatenate([[0.01], f_b, w_b]), (6000, 1))
-    K.propagate_k(x, np.eye(15), rows, 0.0, 0.0, False)
+    kern.propagate_k(x, np.eye(15), rows, 0.0, 0.0, False)
     assert np.linalg.norm(earth.lla_to_ned(x[0:3], np.array([lat, 0.3, h]))) < 0.05
     assert np.linalg.norm(x[3:6]) < 1e-3
     # without the Earth rate in the gyro the solution must drift (the test is sensitive)
-    x2 = np.zeros(K.NX)
+    x2 = np.zeros(kern.NX)
     x2[0:3], x2[6:10] = [lat, 0.3, h], q
     rows[:, 4:7] = 0.0
-    K.propagate_k(x2, np.eye(15), rows, 0.0, 0.0, False)
+    kern.propagate_k(x2, np.eye(15), rows, 0.0, 0.0, False)
     assert np.linalg.norm(x2[3:6]) > 0.1
 
 
 def test_non_finite_sample_is_reported() -> None:
-    x = np.zeros(K.NX)
+    x = np.zeros(kern.NX)
     x[6] = 1.0
     rows = np.array([[0.01, 0.0, np.nan, -9.8, 0.0, 0.0, 0.0]])
-    assert np.isnan(K.propagate_k(x, np.eye(15), rows, 0.0, 0.0, True))
+    assert np.isnan(kern.propagate_k(x, np.eye(15), rows, 0.0, 0.0, True))

@@ -2,8 +2,9 @@
 
 Nominal state vector ``x`` (float64, length ``NX``), see :data:`NX` and the slices below:
 ``[lat, lon, h]`` (rad, rad, m), ``v_n`` (m/s, NED), ``q_nb`` (scalar first), ``b_a`` (m/s^2),
-``b_g`` (rad/s), previous-interval increments ``dtheta_prev`` (rad) and ``dv_prev`` (m/s) used by the
-coning/sculling corrections, the last raw gyro sample ``omega_last`` (rad/s) and wind ``w_n`` (m/s).
+``b_g`` (rad/s), previous-interval increments ``dtheta_prev`` (rad) and ``dv_prev`` (m/s) used
+by the coning/sculling corrections, the last raw gyro sample ``omega_last`` (rad/s) and wind
+``w_n`` (m/s).
 
 Error state (length 15 or 18): ``[dp_NED (m), dv_n (m/s), dtheta (rad, body-frame right
 perturbation), db_a, db_g, (dw_n)]`` following ``docs/conventions.md``.
@@ -115,11 +116,13 @@ def omega_in_k(lat: float, h: float, v: Arr) -> tuple[Arr, Arr]:
 @nb.njit(cache=True)
 def mv_k(R: Arr, v: Arr) -> Arr:
     """3x3 matrix times 3-vector without BLAS."""
-    return np.array([
-        R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2],
-        R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2],
-        R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2],
-    ])
+    return np.array(
+        [
+            R[0, 0] * v[0] + R[0, 1] * v[1] + R[0, 2] * v[2],
+            R[1, 0] * v[0] + R[1, 1] * v[1] + R[1, 2] * v[2],
+            R[2, 0] * v[0] + R[2, 1] * v[1] + R[2, 2] * v[2],
+        ]
+    )
 
 
 @nb.njit(cache=True)
@@ -274,9 +277,7 @@ def phi_step_k(phi: Arr, x: Arr, f_b: Arr, w_b: Arr, dt: float, tau_a: float, ta
 
 
 @nb.njit(cache=True)
-def propagate_k(
-    x: Arr, phi: Arr, imu: Arr, tau_a: float, tau_g: float, with_cov: bool
-) -> float:
+def propagate_k(x: Arr, phi: Arr, imu: Arr, tau_a: float, tau_g: float, with_cov: bool) -> float:
     """Propagate over IMU rows ``imu[k] = [dt, f_b(3), omega_b(3)]``; returns the summed dt.
 
     Returns NaN (state untouched from that row on) if a row holds a non-finite value.

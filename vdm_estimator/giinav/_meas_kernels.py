@@ -12,7 +12,19 @@ import numpy as np
 import numpy.typing as npt
 
 from vdm_estimator.giinav._kernels import (
-    BA, BG, POS, QUAT, VEL, WIND, WLAST, _qexp_s, _qmul_s, cross_k, dcm_k, mv_k, omega_in_k,
+    BA,
+    BG,
+    POS,
+    QUAT,
+    VEL,
+    WIND,
+    WLAST,
+    _qexp_s,
+    _qmul_s,
+    cross_k,
+    dcm_k,
+    mv_k,
+    omega_in_k,
     radii_k,
 )
 

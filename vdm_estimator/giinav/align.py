@@ -139,8 +139,12 @@ class InAirAligner:
     ``min_speed`` [m/s]: GNSS speed below which yaw is not updated (no heading information).
     """
 
-    def __init__(self, yaw_sigma_ok: float = math.radians(5.0), min_speed: float = 5.0,
-                 hold_updates: int = 10) -> None:
+    def __init__(
+        self,
+        yaw_sigma_ok: float = math.radians(5.0),
+        min_speed: float = 5.0,
+        hold_updates: int = 10,
+    ) -> None:
         self.ahrs = TiltAhrs()
         self.gsf = YawGsf()
         self.yaw_sigma_ok, self.min_speed, self.hold = yaw_sigma_ok, min_speed, hold_updates

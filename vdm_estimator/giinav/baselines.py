@@ -53,8 +53,11 @@ def in_outage(t_ns: int, outages: Sequence[tuple[int, int]]) -> bool:
 
 
 def run_events(
-    nav: GiiNav, events: Iterable[SensorEvent], outages: Sequence[tuple[int, int]] = (),
-    record_every: int = 10, batch: bool = True,
+    nav: GiiNav,
+    events: Iterable[SensorEvent],
+    outages: Sequence[tuple[int, int]] = (),
+    record_every: int = 10,
+    batch: bool = True,
 ) -> RunResult:
     """Feed events in order, suppressing GNSS in ``outages``; record every ``record_every``-th
     IMU sample. ``batch`` groups consecutive IMU samples (same result, faster offline)."""
@@ -75,8 +78,9 @@ def run_events(
 
     def flush() -> None:
         if pend_t:
-            nav.process_imu_batch(np.array(pend_t, dtype=np.int64), np.array(pend_f),
-                                  np.array(pend_w))
+            nav.process_imu_batch(
+                np.array(pend_t, dtype=np.int64), np.array(pend_f), np.array(pend_w)
+            )
             pend_t.clear()
             pend_f.clear()
             pend_w.clear()
@@ -111,8 +115,14 @@ def run_events(
             raise ValueError(f"run_events: unknown event kind {ev.kind!r} at t_ns={ev.t_ns}")
     flush()
     arr = np.array(rows) if rows else np.zeros((0, 13))
-    return RunResult(np.array(ts, dtype=np.int64), arr[:, 0:3], arr[:, 3:6], arr[:, 6:10],
-                     arr[:, 10:13], np.array(al, dtype=bool))
+    return RunResult(
+        np.array(ts, dtype=np.int64),
+        arr[:, 0:3],
+        arr[:, 3:6],
+        arr[:, 6:10],
+        arr[:, 10:13],
+        np.array(al, dtype=bool),
+    )
 
 
 def ins_coasting(config: GiiNavConfig | None = None) -> GiiNav:

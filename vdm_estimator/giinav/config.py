@@ -31,38 +31,58 @@ class ImuNoise:
     gyro_bias_rw: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("vrw", "arw", "accel_bias_sigma", "gyro_bias_sigma",
-                     "accel_bias_init_sigma", "gyro_bias_init_sigma"):
+        for name in (
+            "vrw",
+            "arw",
+            "accel_bias_sigma",
+            "gyro_bias_sigma",
+            "accel_bias_init_sigma",
+            "gyro_bias_init_sigma",
+        ):
             val = getattr(self, name)
             if not (math.isfinite(val) and val >= 0.0):
                 raise ValueError(f"ImuNoise.{name} must be finite and >= 0, got {val!r}")
 
     def bias_psd(self) -> tuple[float, float]:
         """Continuous driving-noise PSD of accel and gyro bias [(unit)^2/s]."""
-        qa = (2.0 * self.accel_bias_sigma**2 / self.accel_bias_tau
-              if self.accel_bias_tau > 0 else self.accel_bias_rw**2)
-        qg = (2.0 * self.gyro_bias_sigma**2 / self.gyro_bias_tau
-              if self.gyro_bias_tau > 0 else self.gyro_bias_rw**2)
+        qa = (
+            2.0 * self.accel_bias_sigma**2 / self.accel_bias_tau
+            if self.accel_bias_tau > 0
+            else self.accel_bias_rw**2
+        )
+        qg = (
+            2.0 * self.gyro_bias_sigma**2 / self.gyro_bias_tau
+            if self.gyro_bias_tau > 0
+            else self.gyro_bias_rw**2
+        )
         return qa, qg
 
     @classmethod
     def stim318(cls) -> ImuNoise:
         """STIM318-class tactical IMU (PARAMETERS.md: ARW 0.15 deg/rt(h), 0.3 deg/h, 0.05 mg)."""
         return cls(
-            vrw=0.04 / _SQRT_H, arw=0.15 * _DEG / _SQRT_H,
-            accel_bias_sigma=0.05e-3 * 9.80665, accel_bias_tau=1000.0,
-            gyro_bias_sigma=0.3 * _DEG / 3600.0, gyro_bias_tau=1000.0,
-            accel_bias_init_sigma=0.5e-3 * 9.80665, gyro_bias_init_sigma=2.0 * _DEG / 3600.0,
+            vrw=0.04 / _SQRT_H,
+            arw=0.15 * _DEG / _SQRT_H,
+            accel_bias_sigma=0.05e-3 * 9.80665,
+            accel_bias_tau=1000.0,
+            gyro_bias_sigma=0.3 * _DEG / 3600.0,
+            gyro_bias_tau=1000.0,
+            accel_bias_init_sigma=0.5e-3 * 9.80665,
+            gyro_bias_init_sigma=2.0 * _DEG / 3600.0,
         )
 
     @classmethod
     def low_cost_mems(cls) -> ImuNoise:
         """Low-cost MEMS (Laupre et al. 2019: 0.005 deg/s/rt(Hz), 67 ug/rt(Hz), GM 200 s)."""
         return cls(
-            vrw=67e-6 * 9.80665, arw=0.005 * _DEG,
-            accel_bias_sigma=0.15e-3 * 9.80665, accel_bias_tau=200.0,
-            gyro_bias_sigma=31.0 * _DEG / 3600.0, gyro_bias_tau=200.0,
-            accel_bias_init_sigma=8e-3 * 9.80665, gyro_bias_init_sigma=720.0 * _DEG / 3600.0,
+            vrw=67e-6 * 9.80665,
+            arw=0.005 * _DEG,
+            accel_bias_sigma=0.15e-3 * 9.80665,
+            accel_bias_tau=200.0,
+            gyro_bias_sigma=31.0 * _DEG / 3600.0,
+            gyro_bias_tau=200.0,
+            accel_bias_init_sigma=8e-3 * 9.80665,
+            gyro_bias_init_sigma=720.0 * _DEG / 3600.0,
         )
 
 

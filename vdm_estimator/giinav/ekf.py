@@ -22,8 +22,8 @@ import numpy.typing as npt
 from scipy.stats import chi2
 
 from shared.rotations import quat_normalize
-from vdm_estimator.giinav import _kernels as K
-from vdm_estimator.giinav import _meas_kernels as MK
+from vdm_estimator.giinav import _kernels as kern
+from vdm_estimator.giinav import _meas_kernels as mkern
 from vdm_estimator.giinav.config import GiiNavConfig
 
 Arr = npt.NDArray[np.float64]
@@ -53,7 +53,7 @@ class InsEkf:
     def __init__(self, config: GiiNavConfig) -> None:
         self.cfg = config
         self.n = 18 if config.wind_states else 15
-        self.x = np.zeros(K.NX)
+        self.x = np.zeros(kern.NX)
         self.P = np.eye(self.n)
         self.phi = np.eye(self.n)
         self.t_ns = 0
@@ -80,18 +80,25 @@ class InsEkf:
         return np.array(q)
 
     def initialise(
-        self, t_ns: int, lla: Arr, v_n: Arr, q_nb: Arr, P0: Arr,
-        b_a: Arr | None = None, b_g: Arr | None = None, w_n: Arr | None = None,
+        self,
+        t_ns: int,
+        lla: Arr,
+        v_n: Arr,
+        q_nb: Arr,
+        P0: Arr,
+        b_a: Arr | None = None,
+        b_g: Arr | None = None,
+        w_n: Arr | None = None,
     ) -> None:
         """Set the nominal state at ``t_ns`` and the error covariance ``P0`` (n, n)."""
         P0 = np.asarray(P0, float)
         if P0.shape != (self.n, self.n) or not np.all(np.isfinite(P0)):
             raise ValueError(f"InsEkf.initialise: P0 must be finite ({self.n}, {self.n})")
         self.x[:] = 0.0
-        self.x[K.POS : K.POS + 3] = lla
-        self.x[K.VEL : K.VEL + 3] = v_n
-        self.x[K.QUAT : K.QUAT + 4] = quat_normalize(np.asarray(q_nb, float))
-        for sl, val in ((K.BA, b_a), (K.BG, b_g), (K.WIND, w_n)):
+        self.x[kern.POS : kern.POS + 3] = lla
+        self.x[kern.VEL : kern.VEL + 3] = v_n
+        self.x[kern.QUAT : kern.QUAT + 4] = quat_normalize(np.asarray(q_nb, float))
+        for sl, val in ((kern.BA, b_a), (kern.BG, b_g), (kern.WIND, w_n)):
             if val is not None:
                 self.x[sl : sl + 3] = val
         self.P = 0.5 * (P0 + P0.T)
@@ -117,7 +124,7 @@ class InsEkf:
         if not 0.0 < dt < 1.0:
             raise ValueError(f"InsEkf.predict: IMU time step {dt} s at t_ns={t_ns} not in (0, 1)")
         row[0] = dt
-        step = K.propagate_k(self.x, self.phi, row[None, :], self._tau_a, self._tau_g, True)
+        step = kern.propagate_k(self.x, self.phi, row[None, :], self._tau_a, self._tau_g, True)
         if not math.isfinite(step):
             raise ValueError(f"InsEkf.predict: non-finite IMU sample {row[1:7]} at t_ns={t_ns}")
         self._acc_dt += step
@@ -133,16 +140,20 @@ class InsEkf:
     def predict_batch(self, t_ns: npt.NDArray[np.int64], rows: Arr) -> None:
         """Propagate over many samples: ``t_ns`` (k,) increasing, ``rows`` (k, 7) as in
         :meth:`predict_row`; folds every ``fold_every`` samples exactly as sample-wise calls."""
-        dts = np.diff(np.concatenate([[self.t_ns], t_ns])) * 1e-9
-        if np.any(dts <= 0.0) or np.any(dts >= 1.0):
-            raise ValueError(f"InsEkf.predict_batch: IMU steps must be in (0, 1) s after {self.t_ns}")
+        dts = np.empty(t_ns.size)
+        dts[0] = (int(t_ns[0]) - self.t_ns) * 1e-9
+        dts[1:] = np.diff(t_ns) * 1e-9
+        if not (dts.min() > 0.0 and dts.max() < 1.0):
+            raise ValueError(
+                f"InsEkf.predict_batch: times not increasing in steps < 1 s after {self.t_ns}"
+            )
         rows[:, 0] = dts
         i = 0
         k = t_ns.size
         while i < k:
             j = min(k, i + self.cfg.fold_every - self._since_fold)
             chunk = rows[i:j]
-            step = K.propagate_k(self.x, self.phi, chunk, self._tau_a, self._tau_g, True)
+            step = kern.propagate_k(self.x, self.phi, chunk, self._tau_a, self._tau_g, True)
             if not math.isfinite(step):
                 raise ValueError(f"InsEkf.predict_batch: non-finite IMU sample near t={t_ns[i]}")
             self._acc_dt += step
@@ -158,7 +169,7 @@ class InsEkf:
             i = j
 
     def _run(self, rows: Arr) -> None:
-        self._acc_dt += K.propagate_k(self.x, self.phi, rows, self._tau_a, self._tau_g, True)
+        self._acc_dt += kern.propagate_k(self.x, self.phi, rows, self._tau_a, self._tau_g, True)
         self._since_fold += rows.shape[0]
 
     def fold(self) -> None:
@@ -237,7 +248,7 @@ class InsEkf:
     def _update(self, model: Model, dt_off: float) -> bool:
         y, H, R = model(self.x, self.n, dt_off)
         try:
-            ok, nis, dx = K.joseph_update_k(self.P, H, R, y, self._gate(y.size))
+            ok, nis, dx = kern.joseph_update_k(self.P, H, R, y, self._gate(y.size))
         except Exception:  # singular innovation covariance
             return False
         self.last_nis = nis
@@ -248,7 +259,7 @@ class InsEkf:
     def inject(self, dx: Arr) -> None:
         """Add an error-state correction ``dx`` (n,) to the nominal state (retraction of
         ``docs/conventions.md``: NED-metre position, body-frame attitude, additive rest)."""
-        MK.inject_k(self.x, np.ascontiguousarray(dx, dtype=np.float64))
+        mkern.inject_k(self.x, np.ascontiguousarray(dx, dtype=np.float64))
 
     def covariance(self) -> Arr:
         """Error covariance at the current time (propagated, not folded), shape (n, n)."""

@@ -38,11 +38,13 @@ def gnss_position(
     lat, h = float(x[POS]), float(x[POS + 2])
     M, N = earth.radii(lat)
     off_n = R @ lever + x[VEL : VEL + 3] * dt_off
-    y = np.array([
-        (lla_meas[0] - x[POS]) * (M + h) - off_n[0],
-        (lla_meas[1] - x[POS + 1]) * (N + h) * math.cos(lat) - off_n[1],
-        -(lla_meas[2] - h) - off_n[2],
-    ])
+    y = np.array(
+        [
+            (lla_meas[0] - x[POS]) * (M + h) - off_n[0],
+            (lla_meas[1] - x[POS + 1]) * (N + h) * math.cos(lat) - off_n[1],
+            -(lla_meas[2] - h) - off_n[2],
+        ]
+    )
     H = np.zeros((3, n))
     H[:, 0:3] = np.eye(3)
     H[:, 3:6] = np.eye(3) * dt_off
@@ -50,9 +52,7 @@ def gnss_position(
     return y, H, np.diag(np.asarray(sigma_ned, float) ** 2)
 
 
-def gnss_velocity(
-    x: Arr, n: int, v_meas: Arr, sigma: Arr, lever: Arr
-) -> tuple[Arr, Arr, Arr]:
+def gnss_velocity(x: Arr, n: int, v_meas: Arr, sigma: Arr, lever: Arr) -> tuple[Arr, Arr, Arr]:
     """Antenna velocity ``v_n + R_nb (omega_nb^b x r_bG)``; ``sigma`` (3,) [m/s].
 
     The attitude Jacobian includes the rotation of ``omega_in`` into body; the dependence of

@@ -17,8 +17,8 @@ import numpy.typing as npt
 
 from shared import earth
 from shared.rotations import quat_to_dcm
-from vdm_estimator.giinav import _kernels as K
-from vdm_estimator.giinav import _meas_kernels as MK
+from vdm_estimator.giinav import _kernels as kern
+from vdm_estimator.giinav import _meas_kernels as mkern
 from vdm_estimator.giinav.align import InAirAligner
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.ekf import FusionStats, InsEkf
@@ -57,8 +57,8 @@ class VdmInitialState:
 
 
 def _check_vec(name: str, v: Arr, size: int) -> Arr:
-    a = np.asarray(v, dtype=float).reshape(-1)
-    if a.size != size or not np.all(np.isfinite(a)):
+    a = np.asarray(v, dtype=np.float64).reshape(-1)
+    if a.size != size or not math.isfinite(float(a.sum())):
         raise ValueError(f"GiiNav.{name}: expected {size} finite values, got {v!r}")
     return a
 
@@ -88,8 +88,15 @@ class GiiNav:
         """Accepted/rejected counters per measurement kind."""
         return self.ekf.stats
 
-    def initialise(self, t_ns: int, lla: Arr, v_n: Arr, q_nb: Arr, P0: Arr | None = None,
-                   w_n: Arr | None = None) -> None:
+    def initialise(
+        self,
+        t_ns: int,
+        lla: Arr,
+        v_n: Arr,
+        q_nb: Arr,
+        P0: Arr | None = None,
+        w_n: Arr | None = None,
+    ) -> None:
         """Skip alignment: start the EKF from a known state (``P0`` default from config)."""
         P = self._default_p0(np.asarray(q_nb, float), self.cfg.init_yaw_sigma, 2.0, 0.3)
         self.ekf.initialise(t_ns, lla, v_n, q_nb, P if P0 is None else P0, w_n=w_n)
@@ -150,8 +157,6 @@ class GiiNav:
                     self.process_imu_batch(t[i + 1 :], f_b[i + 1 :], omega_b[i + 1 :])
                     return
             return
-        if int(t[0]) <= self._t_ns or np.any(np.diff(t) <= 0):
-            raise ValueError(f"GiiNav.process_imu_batch: times not increasing after {self._t_ns}")
         rows = np.empty((t.size, 7))
         rows[:, 1:4] = f_b
         rows[:, 4:7] = omega_b
@@ -171,13 +176,14 @@ class GiiNav:
             return False
         lever = self._lever
         return self.ekf.fuse(
-            "gnss_pos", int(t_ns), lambda x, n, dto: MK.gnss_pos_k(x, n, lla_a, sig, lever, dto)
+            "gnss_pos", int(t_ns), lambda x, n, dto: mkern.gnss_pos_k(x, n, lla_a, sig, lever, dto)
         )
 
     def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: Arr | float) -> bool:
         """GNSS antenna velocity NED [m/s], 1-sigma scalar or (3,) [m/s]. True if fused."""
         v = _check_vec("process_gnss_vel v_n", v_n, 3)
-        sig = np.broadcast_to(np.asarray(sigma, float), (3,)).copy()
+        sig = np.empty(3)
+        sig[:] = sigma
         self._last_vel = (int(t_ns), v)
         if not self.ekf.initialised:
             self.aligner.process_gnss_vel(int(t_ns), v, float(sig.max()))
@@ -189,7 +195,7 @@ class GiiNav:
             return False
         lever = self._lever
         return self.ekf.fuse(
-            "gnss_vel", int(t_ns), lambda x, n, dto: MK.gnss_vel_k(x, n, v, sig, lever)
+            "gnss_vel", int(t_ns), lambda x, n, dto: mkern.gnss_vel_k(x, n, v, sig, lever)
         )
 
     def process_airspeed(self, t_ns: int, tas: float) -> bool:
@@ -200,9 +206,11 @@ class GiiNav:
             return False
         cfg = self.cfg
         return self.ekf.fuse(
-            "airspeed", int(t_ns),
-            lambda x, n, dto: MK.airspeed_k(
-                x, n, float(tas), cfg.airspeed_sigma, cfg.sideslip_sigma),
+            "airspeed",
+            int(t_ns),
+            lambda x, n, dto: mkern.airspeed_k(
+                x, n, float(tas), cfg.airspeed_sigma, cfg.sideslip_sigma
+            ),
         )
 
     def _hand_over(self) -> None:
@@ -224,20 +232,33 @@ class GiiNav:
         if self.ekf.initialised:
             x = self.ekf.x
             return GiiNavSolution(
-                self.ekf.t_ns, x[K.POS : K.POS + 3].copy(), x[K.VEL : K.VEL + 3].copy(),
-                x[K.QUAT : K.QUAT + 4].copy(), x[K.BA : K.BA + 3].copy(),
-                x[K.BG : K.BG + 3].copy(), self.ekf.covariance(), True,
-                x[K.WIND : K.WIND + 3].copy() if self.cfg.wind_states else None,
+                self.ekf.t_ns,
+                x[kern.POS : kern.POS + 3].copy(),
+                x[kern.VEL : kern.VEL + 3].copy(),
+                x[kern.QUAT : kern.QUAT + 4].copy(),
+                x[kern.BA : kern.BA + 3].copy(),
+                x[kern.BG : kern.BG + 3].copy(),
+                self.ekf.covariance(),
+                True,
+                x[kern.WIND : kern.WIND + 3].copy() if self.cfg.wind_states else None,
             )
         lla = self._last_pos[1] if self._last_pos else np.full(3, np.nan)
         v = self._last_vel[1] if self._last_vel else np.full(3, np.nan)
         q = self.aligner.q_nb() if self.aligner.ahrs.q is not None else np.array([1.0, 0, 0, 0])
         n = self.ekf.n
-        return GiiNavSolution(self._t_ns, lla.copy(), v.copy(), q, np.zeros(3), np.zeros(3),
-                              np.diag(np.full(n, np.inf)), False)
+        return GiiNavSolution(
+            self._t_ns,
+            lla.copy(),
+            v.copy(),
+            q,
+            np.zeros(3),
+            np.zeros(3),
+            np.diag(np.full(n, np.inf)),
+            False,
+        )
 
     def _update_airborne(self, t_ns: int) -> None:
-        ok = float(np.linalg.norm(self.ekf.x[K.VEL : K.VEL + 3])) > self.cfg.airborne_speed
+        ok = float(np.linalg.norm(self.ekf.x[kern.VEL : kern.VEL + 3])) > self.cfg.airborne_speed
         if not ok:
             self._airborne_since = None
         elif self._airborne_since is None:
@@ -246,7 +267,8 @@ class GiiNav:
     def ready_for_vdm(self) -> bool:
         """Event rule: aligned and speed > ``airborne_speed`` for ``airborne_hold_s`` seconds."""
         return self._airborne_since is not None and (
-            self._t_ns - self._airborne_since >= int(self.cfg.airborne_hold_s * 1e9))
+            self._t_ns - self._airborne_since >= int(self.cfg.airborne_hold_s * 1e9)
+        )
 
     def initial_state_for_vdm(self) -> VdmInitialState:
         """Position, velocity, attitude, biases and their 15x15 covariance (+ wind if estimated)."""
@@ -255,6 +277,13 @@ class GiiNav:
         s = self.solution()
         P = s.covariance
         return VdmInitialState(
-            s.t_ns, s.lla, s.v_n, s.q_nb, s.bias_f, s.bias_w, P[0:15, 0:15].copy(), s.wind_n,
+            s.t_ns,
+            s.lla,
+            s.v_n,
+            s.q_nb,
+            s.bias_f,
+            s.bias_w,
+            P[0:15, 0:15].copy(),
+            s.wind_n,
             P[15:18, 15:18].copy() if P.shape[0] == 18 else None,
         )

@@ -69,8 +69,12 @@ class FlightProfile:
 
 
 def manoeuvring_profile(
-    duration_s: float, seed: int = 0, speed0: float = 25.0, psi0: float = 0.3,
-    alpha0: float = 0.04, wind_n: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    duration_s: float,
+    seed: int = 0,
+    speed0: float = 25.0,
+    psi0: float = 0.3,
+    alpha0: float = 0.04,
+    wind_n: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> FlightProfile:
     """Straight legs, coordinated turns (up to ~0.15 rad/s), climbs/descents, speed changes."""
     rng = np.random.default_rng(seed)
@@ -92,8 +96,12 @@ def manoeuvring_profile(
     tr.append((t, 4.0, -rate))
     ga.append((t, 5.0, -gam))
     return FlightProfile(
-        SmoothSteps(speed0, tuple(sp)), SmoothSteps(0.0, tuple(ga)), SmoothSteps(0.0, tuple(tr)),
-        psi0=psi0, alpha0=alpha0, wind_n=wind_n,
+        SmoothSteps(speed0, tuple(sp)),
+        SmoothSteps(0.0, tuple(ga)),
+        SmoothSteps(0.0, tuple(tr)),
+        psi0=psi0,
+        alpha0=alpha0,
+        wind_n=wind_n,
     )
 
 
@@ -186,21 +194,34 @@ def _imu_at(p: FlightProfile, t: Arr, pos: Arr) -> tuple[Arr, Arr]:
 
 
 def generate(
-    profile: FlightProfile, duration_s: float, lla0: Arr, imu_rate_hz: float = 100.0,
-    gnss_rate_hz: float = 10.0, lever_gnss: Arr | None = None, t0_ns: int = 1_000_000_000_000,
+    profile: FlightProfile,
+    duration_s: float,
+    lla0: Arr,
+    imu_rate_hz: float = 100.0,
+    gnss_rate_hz: float = 10.0,
+    lever_gnss: Arr | None = None,
+    t0_ns: int = 1_000_000_000_000,
 ) -> Truth:
     """Generate the truth trajectory and noise-free sensor data (see :class:`Truth`)."""
     lever = np.zeros(3) if lever_gnss is None else np.asarray(lever_gnss, float)
     n_imu = int(round(duration_s * imu_rate_hz))
     dt = 1.0 / imu_rate_hz
-    t = np.arange(n_imu + 1) * dt
+    t: Arr = np.arange(n_imu + 1, dtype=np.float64) * dt
 
     def rhs(tt: float, y: Arr) -> Arr:
         v = _kinematics(profile, np.array([tt]))[0][0]
         return earth.d_inv(float(y[0]), float(y[2])) * v
 
-    sol = solve_ivp(rhs, (0.0, t[-1]), np.asarray(lla0, float), method="DOP853",
-                    rtol=1e-12, atol=[1e-14, 1e-14, 1e-7], dense_output=True, max_step=2.0)
+    sol = solve_ivp(
+        rhs,
+        (0.0, t[-1]),
+        np.asarray(lla0, float),
+        method="DOP853",
+        rtol=1e-12,
+        atol=[1e-14, 1e-14, 1e-7],
+        dense_output=True,
+        max_step=2.0,
+    )
     lla = sol.sol(t).T
     xg, wg = np.polynomial.legendre.leggauss(4)
     tq = (t[:-1, None] + dt * (0.5 + 0.5 * xg[None, :])).ravel()
@@ -221,8 +242,21 @@ def generate(
         g_lla[j] += earth.d_inv(float(lla[k, 0]), float(lla[k, 2])) * off_n
         g_v[j] += R[k] @ np.cross(w_nb[k], lever)
     t_ns = t0_ns + np.round(t * 1e9).astype(np.int64)
-    return Truth(t_ns, lla, v, q, eul, f_b, om_b, gi, g_lla, g_v, tas, lever,
-                 np.asarray(profile.wind_n, float))
+    return Truth(
+        t_ns,
+        lla,
+        v,
+        q,
+        eul,
+        f_b,
+        om_b,
+        gi,
+        g_lla,
+        g_v,
+        tas,
+        lever,
+        np.asarray(profile.wind_n, float),
+    )
 
 
 @dataclass(frozen=True)
@@ -241,10 +275,12 @@ def imu_errors(truth: Truth, imu: ImuNoise, rng: np.random.Generator) -> tuple[A
     """Noisy IMU (f_b, omega_b) and the true biases (K,3) each: turn-on + Gauss-Markov + white."""
     k = truth.f_b.shape[0]
     dt = (truth.t_ns[1] - truth.t_ns[0]) * 1e-9
-    ba = rng.normal(0.0, imu.accel_bias_init_sigma, 3) + _gm(rng, k, dt, imu.accel_bias_sigma,
-                                                             imu.accel_bias_tau)
-    bg = rng.normal(0.0, imu.gyro_bias_init_sigma, 3) + _gm(rng, k, dt, imu.gyro_bias_sigma,
-                                                            imu.gyro_bias_tau)
+    ba = rng.normal(0.0, imu.accel_bias_init_sigma, 3) + _gm(
+        rng, k, dt, imu.accel_bias_sigma, imu.accel_bias_tau
+    )
+    bg = rng.normal(0.0, imu.gyro_bias_init_sigma, 3) + _gm(
+        rng, k, dt, imu.gyro_bias_sigma, imu.gyro_bias_tau
+    )
     f = truth.f_b + ba + rng.normal(0.0, imu.vrw / math.sqrt(dt), (k, 3))
     w = truth.omega_b + bg + rng.normal(0.0, imu.arw / math.sqrt(dt), (k, 3))
     return f, w, ba, bg
@@ -263,7 +299,9 @@ def _gm(rng: np.random.Generator, k: int, dt: float, sigma: float, tau: float) -
     return out
 
 
-def sensor_events(truth: Truth, imu: ImuNoise, sim: SensorSim) -> tuple[list[SensorEvent], Arr, Arr]:
+def sensor_events(
+    truth: Truth, imu: ImuNoise, sim: SensorSim
+) -> tuple[list[SensorEvent], Arr, Arr]:
     """Time-ordered events (IMU, GNSS pos/vel with latency, airspeed) and true biases (ba, bg)."""
     rng = np.random.default_rng(sim.seed)
     f, w, ba, bg = imu_errors(truth, imu, rng)
