@@ -37,6 +37,8 @@ STREAMS = {
 }
 GNSS = (keys.GNSS_POS, keys.GNSS_VEL)
 N_PAD_X, N_PAD_DX = 64, 64
+#: GiiNav's solution is recorded after every n-th IMU sample
+GIINAV_RECORD_EVERY = 10
 
 
 @dataclass
@@ -48,6 +50,7 @@ class _Recorder:
     step_epochs: list[int] = field(default_factory=list)
     step_wall_s: list[float] = field(default_factory=list)
     gii: list[tuple[int, Arr, Arr, Arr, Arr]] = field(default_factory=list)
+    n_imu: int = 0
 
     def on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         x, P = rm.ekf.x, rm.ekf.P
@@ -110,7 +113,8 @@ def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
     if isinstance(msg, ImuSample):
         if msg.t_ns > gii._t_ns:  # GiiNav requires increasing IMU time
             gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
-            if gii.aligned:
+            rec.n_imu += 1
+            if gii.aligned and rec.n_imu % GIINAV_RECORD_EVERY == 0:
                 s = gii.solution()
                 sig = np.sqrt(np.diag(s.covariance)[:3])
                 rec.gii.append((msg.t_ns, s.lla, s.v_n, s.q_nb, sig))

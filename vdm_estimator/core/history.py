@@ -14,6 +14,17 @@ import numpy.typing as npt
 Arr = npt.NDArray[np.float64]
 
 
+class IndexProjection:
+    """Converter ``(x, P) -> (x[ix], P[idx][:, idx])`` (a state reduction by index lists);
+    :meth:`StateHistory.rebuild` applies it to all saved epochs at once."""
+
+    def __init__(self, ix: npt.NDArray[np.int64], idx: npt.NDArray[np.int64]) -> None:
+        self.ix, self.idx = ix, idx
+
+    def __call__(self, x: Arr, P: Arr) -> tuple[Arr, Arr]:
+        return x[self.ix].copy(), P[np.ix_(self.idx, self.idx)].copy()
+
+
 class StateHistory:
     """Circular store of ``(x, P)`` saved at epochs ``k`` (the prior, before that epoch's updates).
 
@@ -71,6 +82,10 @@ class StateHistory:
         """Re-size the storage and convert every saved epoch with ``convert(x, P) -> (x', P')``."""
         old_x, old_P, old_k = self._x, self._P, self._k
         self.n_x, self.n_dx = n_x, n_dx
+        if isinstance(convert, IndexProjection):
+            self._x = np.ascontiguousarray(old_x[:, convert.ix])
+            self._P = np.ascontiguousarray(old_P[:, convert.idx][:, :, convert.idx])
+            return
         self._x = np.zeros((self.capacity, n_x))
         self._P = np.zeros((self.capacity, n_dx, n_dx))
         self._k = old_k.copy()

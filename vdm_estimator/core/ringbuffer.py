@@ -137,21 +137,31 @@ class RingBuffer(Generic[T]):
             return self.value_at(pos)
         return None
 
+    def _last_below(self, t_ns: int) -> int:
+        """Logical index of the newest sample with time < t_ns (-1 if none); scans from the
+        newest end, O(1) for the usual in-order, recent queries."""
+        i = self._n - 1
+        cap, head, ts = self._cap, self._head, self._t
+        while i >= 0 and ts[(head + i) % cap] >= t_ns:
+            i -= 1
+        return i
+
     def latest_at_or_before(self, t_ns: int) -> tuple[int, T] | None:
         """Newest sample with time <= t_ns as ``(t_ns, value)``, or None."""
-        pos = self._lower_bound(t_ns + 1) - 1
+        pos = self._last_below(t_ns + 1)
         if pos < 0:
             return None
         return self.t_at(pos), self.value_at(pos)
 
-    def between(self, t_lo_ns: int, t_hi_ns: int) -> Iterator[tuple[int, T]]:
+    def between(self, t_lo_ns: int, t_hi_ns: int) -> list[tuple[int, T]]:
         """Samples with ``t_lo_ns <= t < t_hi_ns`` in time order."""
         if self._n == 0 or self.t_at(self._n - 1) < t_lo_ns or self._t[self._head] >= t_hi_ns:
-            return
-        i = self._lower_bound(t_lo_ns)
-        while i < self._n and self.t_at(i) < t_hi_ns:
-            yield self.t_at(i), self.value_at(i)
-            i += 1
+            return []
+        hi = self._last_below(t_hi_ns)
+        lo = hi
+        while lo >= 0 and self.t_at(lo) >= t_lo_ns:
+            lo -= 1
+        return [(self.t_at(i), self.value_at(i)) for i in range(lo + 1, hi + 1)]
 
     def __iter__(self) -> Iterator[tuple[int, T]]:
         for i in range(self._n):

@@ -9,14 +9,18 @@ kept element and every kept (cross-)covariance is copied unchanged.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from vdm_estimator.core.history import IndexProjection
 from vdm_estimator.core.manager import Converter
 from vdm_estimator.core.model import Arr
 from vdm_estimator.layout import Layout, Model, load_model
 from vdm_estimator.platforms.base import VdmPlatform
 
 
-def block_indices(src: dict[str, tuple[int, int]], dst: dict[str, tuple[int, int]]) -> Arr:
+def block_indices(
+    src: dict[str, tuple[int, int]], dst: dict[str, tuple[int, int]]
+) -> npt.NDArray[np.int64]:
     """Indices into ``src`` of every element of ``dst``'s blocks, in ``dst`` order."""
     missing = [b for b in dst if b not in src]
     if missing:
@@ -34,11 +38,7 @@ def projection(full: Layout, reduced: Layout) -> Converter:
     """Converter ``(x, P) -> (x_red, P_red)`` selecting the reduced layout's blocks."""
     ix = block_indices(dict(full.state_blocks), dict(reduced.state_blocks))
     idx = block_indices(dict(full.error_blocks), dict(reduced.error_blocks))
-
-    def convert(x: Arr, P: Arr) -> tuple[Arr, Arr]:
-        return x[ix].copy(), P[np.ix_(idx, idx)].copy()
-
-    return convert
+    return IndexProjection(ix, idx)
 
 
 def reduce_platform(
