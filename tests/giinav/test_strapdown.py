@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from shared import earth
 from shared.rotations import quat_conj, quat_from_euler, quat_log, quat_mult, quat_to_dcm
 from vdm_estimator.giinav import _kernels as kern
+from vdm_estimator.giinav.strapdown import NavState, Strapdown
 from vdm_estimator.giinav.testing import Truth
 
 
@@ -66,3 +68,17 @@ def test_non_finite_sample_is_reported() -> None:
     x[6] = 1.0
     rows = np.array([[0.01, 0.0, np.nan, -9.8, 0.0, 0.0, 0.0]])
     assert np.isnan(kern.propagate_k(x, np.eye(15), rows, 0.0, 0.0, True))
+
+
+def test_public_strapdown_matches_kernel_and_steps(truth_coast: Truth) -> None:
+    st = NavState(
+        truth_coast.lla[0], truth_coast.v_n[0], truth_coast.q_nb[0], np.zeros(3), np.zeros(3)
+    )
+    a, b = Strapdown(int(truth_coast.t_ns[0]), st), Strapdown(int(truth_coast.t_ns[0]), st)
+    a.run(truth_coast.t_ns[1:501], truth_coast.f_b[:500], truth_coast.omega_b[:500])
+    for k in range(500):
+        b.step(int(truth_coast.t_ns[k + 1]), truth_coast.f_b[k], truth_coast.omega_b[k])
+    assert np.array_equal(a.state().lla, b.state().lla)
+    assert np.array_equal(_coast(truth_coast, 500)[0:10], a.x[0:10])
+    with pytest.raises(ValueError, match="increase"):
+        a.run(truth_coast.t_ns[1:3], truth_coast.f_b[:2], truth_coast.omega_b[:2])

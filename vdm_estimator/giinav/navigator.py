@@ -186,6 +186,9 @@ class GiiNav:
         sig[:] = sigma
         self._last_vel = (int(t_ns), v)
         if not self.ekf.initialised:
+            if not self.gnss_enabled:
+                self.suppressed += 1
+                return False
             self.aligner.process_gnss_vel(int(t_ns), v, float(sig.max()))
             if self.aligner.aligned and self._last_pos is not None:
                 self._hand_over()
