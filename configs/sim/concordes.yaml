@@ -40,7 +40,7 @@ aero:
   Cn0: 0.0
   Cnb: 0.01          # B&M tabulate -0.0004 (neutral); the truth assumes winglets: directionally stable
   Cnp: -0.01297
-  Cnr: -0.00434
+  Cnr: -0.015        # B&M tabulate -0.00434; winglets add yaw damping
   Cnda: -0.00328
   Cndr: 0.0
 propulsion:
@@ -64,10 +64,10 @@ lever_arms: {r_bI: [0.03, 0.0, -0.01], r_bG: [-0.1, 0.0, -0.06], r_bP: [0.25, 0.
 perturbation: {fraction: 0.2, airframe_seed: 2}
 cruise: {airspeed: 17.0, height_agl: 120.0}
 autopilot:
-  k_chi: 1.2
+  k_chi: 0.8
   ki_chi: 0.02
-  phi_max: 0.55
-  k_phi: 1.2
+  phi_max: 0.45
+  k_phi: 0.8
   k_p: 0.15
   k_theta: 1.5
   k_q: 0.25
