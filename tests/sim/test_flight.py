@@ -23,9 +23,10 @@ from shared.messages import (
 from vdm_estimator.sim import layout as L  # noqa: N812
 from vdm_estimator.sim.cli import add_parser, run
 from vdm_estimator.sim.config import load_sensors, load_truth
-from vdm_estimator.sim.output import messages
+from vdm_estimator.sim.output import messages, write_flight
 from vdm_estimator.sim.runner import SimRun, SimSettings, simulate
 from vdm_estimator.sim.scenarios import SCENARIOS, get_scenario
+from vdm_estimator.sim.sensors import imu_truth
 from vdm_estimator.sim.trim import VDM_NAMES_CONV, TrimError, trim, vdm_truth_coefficients
 
 M = TypeVar("M", bound=Message)
@@ -177,3 +178,18 @@ def test_actuator_truth_in_vdm_form(short_flight: Path) -> None:
     assert 0.01 < act[0]["tau"] < 0.5 and act[0]["gain"] > 0.0
     m = load_truth("tp2")
     assert act[2]["offset"] == pytest.approx(m.param("off_2"))
+
+
+def test_recorded_imu_errors_are_those_of_the_stream(tmp_path: Path) -> None:
+    # Given a MEMS IMU (large biases), the recorded mean gyro bias is what the samples show
+    run = simulate("calm", SimSettings(seed=5, duration_s=30.0, imu="mems"))
+    path = tmp_path / "m.mcap"
+    write_flight(run, path)
+    fl = read_flight(path)
+    errs = json.loads(fl.info.extra["imu_errors_truth"])
+    w_true = imu_truth(run.store, run.dt_store)[1]
+    w_meas = np.array([m.omega_b for m in _msgs(fl, keys.IMU, ImuSample)])
+    scale = 1.0 + np.array(errs["sf_w"])
+    resid = np.mean(w_meas - w_true * scale, axis=0)
+    np.testing.assert_allclose(resid, errs["bias_w_mean"], atol=2e-4)
+    assert np.max(np.abs(errs["bias_w_start"])) > 1e-3  # MEMS turn-on bias: 720 deg/h sigma

@@ -131,10 +131,27 @@ def _reference(run: SimRun) -> Iterator[Item]:
                                                  tuple(w), tuple(wn), tuple(a))  # fmt: skip
 
 
+def _sensor_rngs(run: SimRun) -> list[np.random.Generator]:
+    seeds = np.random.SeedSequence([run.settings.seed, 7]).spawn(4)
+    return [np.random.default_rng(s) for s in seeds]
+
+
+def imu_error_summary(run: SimRun) -> dict[str, list[float]]:
+    """The flight's IMU error realisation (the same draw as the IMU stream): biases at the start,
+    the end and their mean over the flight [m/s^2, rad/s], and scale factors [-]."""
+    err = sn.imu_errors(len(run.store) - 1, run.dt_store, run.imu_cfg, _sensor_rngs(run)[0])
+    return {
+        "bias_f_start": err.bias_f[0].tolist(), "bias_f_end": err.bias_f[-1].tolist(),
+        "bias_f_mean": err.bias_f.mean(axis=0).tolist(),
+        "bias_w_start": err.bias_w[0].tolist(), "bias_w_end": err.bias_w[-1].tolist(),
+        "bias_w_mean": err.bias_w.mean(axis=0).tolist(),
+        "sf_f": err.sf_f.tolist(), "sf_w": err.sf_w.tolist(),
+    }  # fmt: skip
+
+
 def messages(run: SimRun) -> list[Item]:
     """All messages of the flight, sorted by log (arrival) time. Deterministic in the seed."""
-    seeds = np.random.SeedSequence([run.settings.seed, 7]).spawn(4)
-    r = [np.random.default_rng(s) for s in seeds]
+    r = _sensor_rngs(run)
     items: list[Item] = []
     for gen in (_imu(run, r[0]), _gnss(run, r[1]), _air(run, r[2]), _commands(run, r[3]),
                 _reference(run)):  # fmt: skip
@@ -172,6 +189,7 @@ def flight_info(run: SimRun) -> FlightInfo:
             {"r_bI": m.r_bI.tolist(), "r_bG": m.r_bG.tolist(), "r_bP": m.r_bP.tolist()}
         ),  # fmt: skip
         "imu_model": str(run.imu_cfg["name"]),
+        "imu_errors_truth": json.dumps(imu_error_summary(run)),
         "imu_rate_hz": repr(1.0 / run.dt_store),
         "sim_rate_hz": repr(1.0 / run.dt),
         "ap_clock": json.dumps(
