@@ -63,6 +63,7 @@ class InsEkf:
         self._since_fold = 0
         self._imu: deque[tuple[int, Arr]] = deque()
         self._snaps: deque[_Snap] = deque()
+        self._pending: list[tuple[str, int, Model]] = []
         self._gates: dict[int, float] = {}
         self.last_nis = 0.0
         self._half_dt_ns = 5_000_000
@@ -107,6 +108,7 @@ class InsEkf:
         self._acc_dt, self._since_fold = 0.0, 0
         self._imu.clear()
         self._snaps.clear()
+        self._pending = []
         self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy()))
         self.initialised = True
 
@@ -123,6 +125,7 @@ class InsEkf:
         dt = (t_ns - self.t_ns) * 1e-9
         if not 0.0 < dt < 1.0:
             raise ValueError(f"InsEkf.predict: IMU time step {dt} s at t_ns={t_ns} not in (0, 1)")
+        self.flush()
         row[0] = dt
         step = kern.propagate_k(self.x, self.phi, row[None, :], self._tau_a, self._tau_g, True)
         if not math.isfinite(step):
@@ -140,6 +143,7 @@ class InsEkf:
     def predict_batch(self, t_ns: npt.NDArray[np.int64], rows: Arr) -> None:
         """Propagate over many samples: ``t_ns`` (k,) increasing, ``rows`` (k, 7) as in
         :meth:`predict_row`; folds every ``fold_every`` samples exactly as sample-wise calls."""
+        self.flush()
         dts = np.empty(t_ns.size)
         dts[0] = (int(t_ns[0]) - self.t_ns) * 1e-9
         dts[1:] = np.diff(t_ns) * 1e-9
@@ -200,50 +204,65 @@ class InsEkf:
         return self._gates[m]
 
     def fuse(self, name: str, t_meas_ns: int, model: Model) -> bool:
-        """Fuse a measurement stamped ``t_meas_ns``; returns True if accepted by the gate."""
+        """Fuse a measurement stamped ``t_meas_ns``.
+
+        On-time measurements are fused at once; returns True if accepted by the gate. Delayed
+        ones (older than half an IMU interval) are queued and fused at their own time by
+        :meth:`flush` (called before the next propagation or read-out); returns True when
+        queued, False when older than the kept history (counted as ``too_old``).
+        """
         st = self.stats.setdefault(name, FusionStats())
-        half_dt_ns = self._half_dt_ns
-        if t_meas_ns >= self.t_ns - half_dt_ns:
+        if t_meas_ns >= self.t_ns - self._half_dt_ns:
+            self.flush()
             self.fold()
             ok = self._update(model, (t_meas_ns - self.t_ns) * 1e-9)
-        else:
-            ok_delayed = self._fuse_delayed(t_meas_ns, model)
-            if ok_delayed is None:
-                st.too_old += 1
-                return False
-            ok = ok_delayed
+            self._count(st, ok)
+            return ok
+        if not self._snaps or self._snaps[0].t_ns > t_meas_ns:
+            st.too_old += 1
+            return False
+        self._pending.append((name, int(t_meas_ns), model))
+        return True
+
+    @staticmethod
+    def _count(st: FusionStats, ok: bool) -> None:
         if ok:
             st.accepted += 1
         else:
             st.rejected += 1
-        return ok
 
-    def _fuse_delayed(self, t_m: int, model: Model) -> bool | None:
-        t_now = self.t_ns
-        if not self._snaps or self._snaps[0].t_ns > t_m:
-            return None  # older than the kept history
-        while self._snaps[-1].t_ns > t_m:
+    def flush(self) -> None:
+        """Fuse queued delayed measurements: restore the last snapshot before the oldest,
+        replay buffered IMU samples, update each at its own epoch, re-propagate to now."""
+        if not self._pending:
+            return
+        items = sorted(self._pending, key=lambda it: it[1])
+        self._pending = []
+        t_now, half = self.t_ns, self._half_dt_ns
+        while self._snaps[-1].t_ns > items[0][1]:
             self._snaps.pop()
         snap = self._snaps[-1]
         self.x, self.P = snap.x.copy(), snap.P.copy()
         self.phi = np.eye(self.n)
         self._acc_dt, self._since_fold = 0.0, 0
-        rows_before = [r for (t, r) in self._imu if snap.t_ns < t <= t_m + self._half_dt_ns]
-        rows_after = [r for (t, r) in self._imu if t > t_m + self._half_dt_ns]
-        t_epoch = snap.t_ns
-        if rows_before:
-            self._run(np.array(rows_before))
-            t_epoch = max(t for (t, _r) in self._imu if t <= t_m + self._half_dt_ns)
-        self.fold()
-        self.t_ns = t_epoch
-        ok = self._update(model, (t_m - t_epoch) * 1e-9)
-        self._snapshot()
-        if rows_after:
-            self._run(np.array(rows_after))
+        imu = [(t, r) for (t, r) in self._imu if t > snap.t_ns]
+        i, t_cur = 0, snap.t_ns
+        for name, t_m, model in items:
+            j = i
+            while j < len(imu) and imu[j][0] <= t_m + half:
+                j += 1
+            if j > i:
+                self._run(np.array([r for _t, r in imu[i:j]]))
+                t_cur, i = imu[j - 1][0], j
+            self.fold()
+            self.t_ns = t_cur
+            self._count(self.stats[name], self._update(model, (t_m - t_cur) * 1e-9))
+            self._snapshot()
+        if i < len(imu):
+            self._run(np.array([r for _t, r in imu[i:]]))
         self.t_ns = t_now
         self.fold()
         self._snapshot()
-        return ok
 
     def _update(self, model: Model, dt_off: float) -> bool:
         y, H, R = model(self.x, self.n, dt_off)
@@ -263,5 +282,6 @@ class InsEkf:
 
     def covariance(self) -> Arr:
         """Error covariance at the current time (propagated, not folded), shape (n, n)."""
+        self.flush()
         half_q = np.diag(self._qc * (0.5 * self._acc_dt))
         return np.asarray(self.phi @ (self.P + half_q) @ self.phi.T + half_q)

@@ -43,7 +43,13 @@ class GiiNavSolution:
 
 @dataclass(frozen=True)
 class VdmInitialState:
-    """What the VDM filter needs to start: state and 15x15 covariance (same error ordering)."""
+    """What the VDM filter needs to start, at ``t_ns`` (GPS ns).
+
+    ``lla`` CoM [rad, rad, m], ``v_n`` [m/s], ``q_nb``, ``bias_f`` [m/s^2], ``bias_w`` [rad/s];
+    ``covariance`` (15, 15) of ``[dp_NED (m), dv_n, dtheta_b (body right-perturbation, rad),
+    db_f, db_w]`` (``docs/conventions.md``); ``wind_n``/``wind_cov`` (3,)/(3, 3) when the
+    navigator estimates wind (dead-reckoning variant), else None.
+    """
 
     t_ns: int
     lla: Arr
@@ -165,7 +171,9 @@ class GiiNav:
         self._update_airborne(self._t_ns)
 
     def process_gnss_pos(self, t_ns: int, lla: Arr, sigma_ned: Arr) -> bool:
-        """GNSS antenna position [rad, rad, m], 1-sigma NED (3,) [m]. Returns True if fused."""
+        """GNSS antenna position [rad, rad, m], 1-sigma NED (3,) [m], stamped at its own time.
+
+        Returns True if fused (or queued for delayed fusion, see :meth:`InsEkf.fuse`)."""
         lla_a = _check_vec("process_gnss_pos lla", lla, 3)
         sig = _check_vec("process_gnss_pos sigma_ned", sigma_ned, 3)
         self._last_pos = (int(t_ns), lla_a, sig)
@@ -180,7 +188,7 @@ class GiiNav:
         )
 
     def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: Arr | float) -> bool:
-        """GNSS antenna velocity NED [m/s], 1-sigma scalar or (3,) [m/s]. True if fused."""
+        """GNSS antenna velocity NED [m/s], 1-sigma scalar or (3,) [m/s]. True if fused/queued."""
         v = _check_vec("process_gnss_vel v_n", v_n, 3)
         sig = np.empty(3)
         sig[:] = sigma
@@ -233,6 +241,7 @@ class GiiNav:
     def solution(self) -> GiiNavSolution:
         """Current solution (before alignment: AHRS attitude, last GNSS fix, ``aligned=False``)."""
         if self.ekf.initialised:
+            self.ekf.flush()
             x = self.ekf.x
             return GiiNavSolution(
                 self.ekf.t_ns,
