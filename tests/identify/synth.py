@@ -42,13 +42,15 @@ def make_flight(
     cfg: PlatformConfig,
     duration_s: float = 120.0,
     seed: int = 1,
-    wind: tuple[float, float, float] = (3.0, -2.0, 0.3),
+    wind: tuple[float, float, float] = (3.0, -2.0, 0.0),
     excite: float = 1.0,
     noise_f: float = 0.05,
     noise_w: float = 0.002,
     V0: float = 22.0,
+    beta_excite: float = 1.0,
 ) -> FlightInputs:
-    """A 100 Hz synthetic flight; ``excite`` scales every manoeuvre amplitude (0: none)."""
+    """A 100 Hz synthetic flight; ``excite`` scales every manoeuvre amplitude (0: none),
+    ``beta_excite`` the sideslip alone (0: no sideslip at all)."""
     rng = np.random.default_rng(seed)
     dt = 0.01
     t = np.arange(0.0, duration_s, dt)
@@ -57,7 +59,7 @@ def make_flight(
     geo = geometry(cfg)
     V = V0 + excite * _ms(t, rng, 5.0, (40.0, 17.0))
     alpha = 0.05 + excite * _ms(t, rng, 0.08, (9.0, 4.3, 2.1))
-    beta = excite * _ms(t, rng, 0.08, (7.0, 3.1, 1.7))
+    beta = beta_excite * excite * _ms(t, rng, 0.08, (7.0, 3.1, 1.7))
     V_b = np.stack([V * np.cos(alpha) * np.cos(beta), V * np.sin(beta),
                     V * np.sin(alpha) * np.cos(beta)], axis=1)  # fmt: skip
     roll = excite * _ms(t, rng, 0.5, (30.0, 11.0))

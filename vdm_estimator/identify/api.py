@@ -66,7 +66,10 @@ def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
             names = model_for(str(kind)).all_names
         except ValueError as exc:
             raise IdentificationError(f"{path}: platform.kind: {exc}") from None
-        raw["coefficients"] = {n: {"value": 0.0, "sigma": 0.0} for n in names}
+        raw["coefficients"] = {
+            n: {"value": 0.0, "sigma": 0.0, "unit": "-", "description": n, "source": "placeholder"}
+            for n in names
+        }
         placeholders = list(names)
     try:
         cfg = parse_platform_config(raw, str(path))
@@ -128,8 +131,12 @@ def identify(
     wind_segment_s: float = 120.0,
     actuator_source: str = "commands",
     rel_limit: float = 0.5,
+    use_prior: bool = True,
 ) -> Identification:
-    """Identify the coefficients of ``cfg``'s platform kind and the wind from a flight."""
+    """Identify the coefficients of ``cfg``'s platform kind and the wind from a flight.
+
+    With ``use_prior`` the config's a-priori coefficients (value, sigma) act as a Gaussian
+    prior (placeholders of a config without coefficients never do)."""
     model = model_for(cfg.kind)
     if fi.u.ndim != 2 or fi.u.shape[1] != model.n_act:
         raise IdentificationError(
@@ -138,7 +145,11 @@ def identify(
     win = flight_window(fi, window)
     check_inputs(fi, win, min_duration_s)
     s = prepare(fi, cfg, win, actuator_source=actuator_source)
-    res = fit(s, cfg, model, wind_segment_s=wind_segment_s)
+    skip = set(cfg.extra.get(PLACEHOLDER, ()))
+    prior = {
+        c.name: (c.value, c.sigma) for c in cfg.coefficients if c.name not in skip and c.sigma > 0
+    }
+    res = fit(s, cfg, model, wind_segment_s=wind_segment_s, prior=prior if use_prior else None)
     reps = coefficient_reports(res, cfg, rel_limit)
     label = Path(fi.label).name
     return Identification(

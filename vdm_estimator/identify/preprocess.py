@@ -133,7 +133,7 @@ def prepare(
     cfg: PlatformConfig,
     window: tuple[float, float] | None = None,
     rate_hz: float = 25.0,
-    smooth_s: float = 0.06,
+    smooth_s: float = 0.04,
     actuator_source: str = "commands",
 ) -> Samples:
     """Aligned, smoothed, lever-arm corrected samples over ``window`` (seconds, inclusive).

@@ -163,23 +163,80 @@ def delta_regressors(ad: AirData, omega: Arr, act: Arr, g: Geometry) -> dict[str
 Builder = Callable[[AirData, Arr, Arr, Geometry], dict[str, Arr]]
 
 
+#: Nuisance terms estimated with the coefficients but absent from the VDM: offsets (accelerometer
+#: bias, propeller torque, asymmetry) and rate / control cross terms the real airframe has (roll
+#: damping and adverse yaw, C_n_p, C_n_da, C_l_dr; the delta wing's eq. (24)-(26) have no rate
+#: damping at all).  Without them the modelled coefficients absorb those effects through the
+#: correlations a flight's manoeuvres create.  Reported, never written as coefficients.
+#: Names: ``<group>:<term>``, term in ``one`` (constant, N or N m), ``wx``/``wy``/``wz``
+#: (non-dimensional rates), ``da``/``de``/``dr`` (surfaces), moments scaled like eq. (13)-(15).
+TP2_NUISANCE: dict[str, tuple[str, ...]] = {
+    "force": ("Fy:one",), "Mx": ("Mx:one", "Mx:dr"), "My": (), "Mz": ("Mz:one", "Mz:wx", "Mz:da"),
+}  # fmt: skip
+DELTA_NUISANCE: dict[str, tuple[str, ...]] = {
+    "force": (), "Mx": ("Mx:wx", "Mx:wz"), "My": ("My:wy",), "Mz": ("Mz:one", "Mz:wz", "Mz:wx"),
+}  # fmt: skip
+
+
+def _surfaces(kind: str, act: Arr) -> dict[str, Arr]:
+    if kind == "delta":
+        return {"da": 0.5 * (act[:, 1] - act[:, 2]), "de": 0.5 * (act[:, 1] + act[:, 2])}
+    return {"da": act[:, 1], "de": act[:, 2], "dr": act[:, 3]}
+
+
+def nuisance_column(name: str, kind: str, ad: AirData, omega: Arr, act: Arr, g: Geometry) -> Arr:
+    """One nuisance column (``group:term``); force columns are (3N,) in body y (``Fy``)."""
+    grp, term = name.split(":")
+    if term == "one":
+        base = np.ones_like(ad.V)
+    elif term in ("wx", "wy", "wz"):
+        base = _rates(omega, ad, g)["xyz".index(term[1])]
+    elif term == "alpha":
+        base = ad.alpha
+    else:
+        base = _surfaces(kind, act)[term]
+    if grp.startswith("F"):
+        col = np.zeros((ad.V.size, 3))
+        col[:, "xyz".index(grp[1])] = base if term == "one" else ad.qbar * g.S * base
+        return col.reshape(-1)
+    if term == "one":
+        return base
+    ref = g.c if grp == "My" else g.b
+    return ad.qbar * g.S * ref * base
+
+
 @dataclass(frozen=True)
 class PlatformModel:
-    """A platform kind's regressor builder, coefficient names per group and actuator count."""
+    """A platform kind's regressor builder, coefficient names per group, nuisance offsets per
+    group and actuator count."""
 
     kind: str
     build: Builder
     names: dict[str, tuple[str, ...]]
+    nuisance: dict[str, tuple[str, ...]]
     n_act: int
 
     @property
     def all_names(self) -> tuple[str, ...]:
         return tuple(n for grp in GROUPS for n in self.names[grp])
 
+    def columns(self, grp: str) -> tuple[str, ...]:
+        """Fitted column names of a group: coefficients, then nuisance terms (``nuis:...``)."""
+        return self.names[grp] + tuple(f"nuis:{n}" for n in self.nuisance[grp])
+
+    def design(self, ad: AirData, omega: Arr, act: Arr, g: Geometry) -> dict[str, Arr]:
+        """Model regressors with the nuisance columns appended."""
+        blocks = self.build(ad, omega, act, g)
+        out = {}
+        for grp, A in blocks.items():
+            extra = [nuisance_column(n, self.kind, ad, omega, act, g) for n in self.nuisance[grp]]
+            out[grp] = np.column_stack([A, *extra]) if extra else A
+        return out
+
 
 MODELS: dict[str, PlatformModel] = {
-    "conventional": PlatformModel("conventional", tp2_regressors, TP2_NAMES, 4),
-    "delta": PlatformModel("delta", delta_regressors, DELTA_NAMES, 3),
+    "conventional": PlatformModel("conventional", tp2_regressors, TP2_NAMES, TP2_NUISANCE, 4),
+    "delta": PlatformModel("delta", delta_regressors, DELTA_NAMES, DELTA_NUISANCE, 3),
 }
 
 

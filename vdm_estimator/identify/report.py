@@ -1,7 +1,8 @@
 """Fit report, excitation analysis and the output YAML section.
 
 A coefficient is *not determined* when its 1-sigma is larger than ``rel_limit`` times its
-magnitude (or than its a-priori sigma, when the config gives one).  The manoeuvres that excite
+magnitude, or (when the config gives an a-priori sigma) when the flight did not at least halve
+the a-priori sigma.  The manoeuvres that excite
 each term follow Laupre and Skaloud (2020): a combination of level flight at several speeds,
 orbits and figure-eights, plus control doublets.
 """
@@ -65,13 +66,17 @@ def coefficient_reports(
     placeholders = set(cfg.extra.get("placeholder_coefficients", ()))
     prior = {c.name: c for c in cfg.coefficients if c.name not in placeholders}
     out = []
+    sigmas = res.sigmas()
     for name, value in res.values().items():
-        sigma = res.sigmas()[name]
+        if name.startswith("nuis:"):
+            continue
+        sigma = sigmas[name]
         p = prior.get(name)
         pv, ps = (p.value, p.sigma) if p is not None else (float("nan"), float("nan"))
-        scale = max(abs(value), abs(pv) if np.isfinite(pv) else 0.0, 1e-6)
+        has_prior = bool(np.isfinite(ps) and ps > 0)
+        scale = max(abs(value), abs(pv) if has_prior else 0.0, ps if has_prior else 0.0, 1e-6)
         rel = sigma / scale
-        ok = rel <= rel_limit and not (np.isfinite(ps) and ps > 0 and sigma > ps)
+        ok = rel <= rel_limit and not (has_prior and sigma > 0.5 * ps)
         out.append(CoefReport(name, value, sigma, pv, ps, rel, bool(ok)))
     return out
 
@@ -91,6 +96,13 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
             f"wind segment {k} [{res.seg_edges[k]:.1f}, {res.seg_edges[k + 1]:.1f}] s: "
             f"N {w[0]:.2f}+-{s[0]:.2f}  E {w[1]:.2f}+-{s[1]:.2f}  D {w[2]:.2f}+-{s[2]:.2f} m/s"
         )
+    sig = res.sigmas()
+    for name, v in res.values().items():
+        if name.startswith("offset_"):
+            unit = "N" if "_F" in name else "N m"
+            lines.append(
+                f"unmodelled {name[7:]} offset: {v:.4g} +- {sig[name]:.2g} {unit} (not in the VDM)"
+            )
     lines.append("coefficient   value        sigma       prior        rel.sigma  determined")
     for r in reps:
         lines.append(

@@ -24,7 +24,7 @@ from vdm_estimator.identify.preprocess import Samples
 from vdm_estimator.identify.regressors import GROUPS, Geometry, PlatformModel, air_data
 
 Arr = npt.NDArray[np.float64]
-HUBER_K = 1.345
+HUBER_K = 3.0  # only gross outliers: manoeuvre transients carry larger model error, not blunders
 
 
 @dataclass
@@ -88,7 +88,7 @@ def blocks_for_wind(
 ) -> dict[str, Arr]:
     """Design matrices with the air data of the segment winds ``wind`` (n_seg, 3)."""
     V_b = np.einsum("nji,nj->ni", s.R_nb, s.v_n - wind[seg])
-    return model.build(air_data(V_b, geo.rho), s.omega, s.act, geo)
+    return model.design(air_data(V_b, geo.rho), s.omega, s.act, geo)
 
 
 def _col_scale(A: Arr) -> Arr:
@@ -96,11 +96,25 @@ def _col_scale(A: Arr) -> Arr:
     return np.where(n > 0, n, 1.0)
 
 
-def weighted_lstsq(A: Arr, y: Arr, w: Arr) -> Arr:
-    """Weighted least squares with column equilibration (rank-safe via lstsq)."""
+Prior = tuple[Arr, Arr]  #: (mean, 1-sigma) per column; sigma inf = no prior
+
+
+def weighted_lstsq(A: Arr, y: Arr, w: Arr, prior: Prior | None = None, scale: float = 1.0) -> Arr:
+    """Weighted least squares with column equilibration (rank-safe via lstsq).
+
+    Minimises ``sum w (y - A theta)^2 / scale^2 + sum ((theta - mu) / sigma)^2`` (the second
+    sum over columns with a finite a-priori ``sigma``)."""
     sw = np.sqrt(w)
     cs = _col_scale(A)
-    theta, *_ = np.linalg.lstsq((A / cs) * sw[:, None], y * sw, rcond=1e-12)
+    Aw, yw = (A / cs) * sw[:, None], y * sw
+    if prior is not None:
+        mu, sig = prior
+        k = np.flatnonzero(np.isfinite(sig) & (sig > 0))
+        if k.size:
+            P = np.zeros((k.size, A.shape[1]))
+            P[np.arange(k.size), k] = scale / sig[k] / cs[k]
+            Aw, yw = np.vstack([Aw, P]), np.concatenate([yw, scale / sig[k] * mu[k]])
+    theta, *_ = np.linalg.lstsq(Aw, yw, rcond=1e-12)
     return np.asarray(theta / cs)
 
 
@@ -110,21 +124,44 @@ def robust_scale(r: Arr) -> float:
     return max(mad, 1e-9 * (float(np.std(r)) + 1e-12), 1e-12)
 
 
-def huber_irls(A: Arr, y: Arr, iters: int = 15) -> tuple[Arr, Arr, float]:
+def huber_irls(
+    A: Arr, y: Arr, prior: Prior | None = None, iters: int = 15
+) -> tuple[Arr, Arr, float]:
     """Huber M-estimate: coefficients, final weights (len(y),), robust residual scale."""
     w = np.ones_like(y)
     theta = weighted_lstsq(A, y, w)
     scale = robust_scale(y - A @ theta)
+    theta = weighted_lstsq(A, y, w, prior, scale)
     for _ in range(iters):
         r = (y - A @ theta) / scale
         w = np.minimum(1.0, HUBER_K / np.maximum(np.abs(r), 1e-12))
-        new = weighted_lstsq(A, y, w)
+        new = weighted_lstsq(A, y, w, prior, scale)
         done = np.allclose(new, theta, rtol=1e-9, atol=1e-12)
         theta = new
         scale = robust_scale(y - A @ theta)
         if done:
             break
     return theta, w, scale
+
+
+def _jackknife(blocks: dict[str, Arr], y: dict[str, Arr], st: _State, n: int, k: int = 8) -> Arr:
+    """Delete-one-block jackknife sigma of every coefficient (wind and weights held), over
+    ``k`` contiguous time blocks: captures how much the estimate depends on which manoeuvres
+    are in the data (model-structure error), which the formal covariance does not."""
+    edges = np.linspace(0, n, k + 1).astype(int)
+    out = []
+    for grp in GROUPS:
+        A, yy, w = blocks[grp], y[grp], st.weights[grp]
+        per = 3 if grp == "force" else 1
+        est = []
+        for i in range(k):
+            keep = np.ones(n, bool)
+            keep[edges[i] : edges[i + 1]] = False
+            rows = np.repeat(keep, per)
+            est.append(weighted_lstsq(A[rows], yy[rows], w[rows], st.priors[grp], st.scales[grp]))
+        e = np.array(est)
+        out.append(np.sqrt((k - 1) / k * np.sum((e - e.mean(axis=0)) ** 2, axis=0)))
+    return np.concatenate(out)
 
 
 def _ar1_inflation(r: Arr, stride: int) -> float:
@@ -143,6 +180,7 @@ def _ar1_inflation(r: Arr, stride: int) -> float:
 class _State:
     weights: dict[str, Arr]
     scales: dict[str, float]
+    priors: dict[str, Prior]
 
 
 _Ctx = tuple[Samples, Arr, PlatformModel, Geometry, dict[str, Arr], _State, int]
@@ -157,16 +195,31 @@ def _vp_residual(wflat: Arr, ctx: _Ctx) -> Arr:
     out = []
     for grp in GROUPS:
         A, w = blocks[grp], st.weights[grp]
-        theta = weighted_lstsq(A, y[grp], w)
+        theta = weighted_lstsq(A, y[grp], w, st.priors[grp], st.scales[grp])
         out.append(np.sqrt(w) * (y[grp] - A @ theta) / st.scales[grp])
     return np.concatenate(out)
 
 
-def _refit(blocks: dict[str, Arr], y: dict[str, Arr]) -> tuple[dict[str, Arr], _State]:
-    thetas, st = {}, _State({}, {})
+def _refit(
+    blocks: dict[str, Arr], y: dict[str, Arr], priors: dict[str, Prior]
+) -> tuple[dict[str, Arr], _State]:
+    thetas, st = {}, _State({}, {}, priors)
     for grp in GROUPS:
-        thetas[grp], st.weights[grp], st.scales[grp] = huber_irls(blocks[grp], y[grp])
+        thetas[grp], st.weights[grp], st.scales[grp] = huber_irls(blocks[grp], y[grp], priors[grp])
     return thetas, st
+
+
+def make_priors(
+    model: PlatformModel, prior: dict[str, tuple[float, float]] | None
+) -> dict[str, Prior]:
+    """Per-group (mean, sigma) arrays over the fitted columns; no prior -> sigma inf."""
+    out: dict[str, Prior] = {}
+    for grp in GROUPS:
+        cols = model.columns(grp)
+        mu = np.array([(prior or {}).get(c, (0.0, np.inf))[0] for c in cols], dtype=float)
+        sig = np.array([(prior or {}).get(c, (0.0, np.inf))[1] for c in cols], dtype=float)
+        out[grp] = (mu, sig)
+    return out
 
 
 def fit(
@@ -177,23 +230,27 @@ def fit(
     wind0: Arr | None = None,
     outer: int = 3,
     vertical_wind: bool = False,
+    prior: dict[str, tuple[float, float]] | None = None,
 ) -> FitResult:
     """Estimate all coefficients and the segment winds from aligned samples.
 
     The vertical wind is held at zero unless ``vertical_wind`` (a constant vertical wind
-    trades against the angle of attack and is rarely determined)."""
+    trades against the angle of attack and is rarely determined).  ``prior`` maps coefficient
+    names to a-priori (value, 1-sigma): a Gaussian prior (MAP estimate); columns without one
+    are estimated from the data alone."""
+    priors = make_priors(model, prior)
     geo = geometry(cfg)
     y = targets(s, cfg)
     seg, edges = segment_index(s.t, wind_segment_s)
     n_seg = edges.size - 1
     W = np.zeros((n_seg, 3)) if wind0 is None else np.tile(np.asarray(wind0, float), (n_seg, 1))
-    thetas, st = _refit(blocks_for_wind(s, W, seg, model, geo), y)
+    thetas, st = _refit(blocks_for_wind(s, W, seg, model, geo), y, priors)
     nc = 3 if vertical_wind else 2
     for _ in range(outer):
         ctx = (s, seg, model, geo, y, st, nc)
         sol = least_squares(_vp_residual, W[:, :nc].ravel(), args=(ctx,), x_scale=1.0)
         W[:, :nc] = sol.x.reshape(-1, nc)
-        thetas, st = _refit(blocks_for_wind(s, W, seg, model, geo), y)
+        thetas, st = _refit(blocks_for_wind(s, W, seg, model, geo), y, priors)
     return _finish(s, seg, edges, W, model, geo, y, thetas, st, nc)
 
 
@@ -226,15 +283,24 @@ def _finish(
         for grp, J, _ in rows:
             J[:, n_th + j] = (bp[grp] @ thetas[grp] - blocks[grp] @ thetas[grp]) / eps
     Jw = np.vstack([J * (sw * np.sqrt(1.0 / infl[g]))[:, None] for g, J, sw in rows])
+    col = 0
+    for grp in GROUPS:  # a-priori rows
+        _, sg = st.priors[grp]
+        for j in np.flatnonzero(np.isfinite(sg) & (sg > 0)):
+            row = np.zeros((1, n_th + n_w))
+            row[0, col + j] = 1.0 / sg[j]
+            Jw = np.vstack([Jw, row])
+        col += blocks[grp].shape[1]
     cs = _col_scale(Jw)
     cov = np.linalg.pinv((Jw / cs).T @ (Jw / cs), rcond=1e-14) / np.outer(cs, cs)
     sig = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    sig[:n_th] = np.maximum(sig[:n_th], _jackknife(blocks, y, st, s.t.size))
     groups, col = {}, 0
     for grp in GROUPS:
         A, r, n = blocks[grp], res0[grp], blocks[grp].shape[1]
         sst = float(np.sum((y[grp] - np.mean(y[grp])) ** 2))
         groups[grp] = GroupFit(
-            group=grp, names=model.names[grp], values=thetas[grp], sigmas=sig[col : col + n],
+            group=grp, names=model.columns(grp), values=thetas[grp], sigmas=sig[col : col + n],
             rms=float(np.sqrt(np.mean(r * r))),
             explained=1.0 - float(np.sum(r * r)) / sst if sst > 0 else float("nan"),
             cond=float(np.linalg.cond(A / _col_scale(A))),
