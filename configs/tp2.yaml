@@ -57,13 +57,13 @@ coefficients:
   C_FT1: {value: 0.09357, sigma: 0.047, unit: "-", description: "thrust polynomial, constant", source: "Aerosonde C_T0"}
   C_FT2: {value: -0.06044, sigma: 0.03, unit: "-", description: "thrust polynomial, J", source: "Aerosonde C_T1"}
   C_FT3: {value: -0.1079, sigma: 0.054, unit: "-", description: "thrust polynomial, J^2", source: "Aerosonde C_T2"}
-  C_Fx1: {value: -0.0424, sigma: 0.021, unit: "-", description: "x force, constant (-C_D0)", source: "PARAMETERS.md mapping"}
-  C_Fx_alpha: {value: 0.098, sigma: 0.098, unit: 1/rad, description: "x force, alpha", source: "PARAMETERS.md mapping"}
-  C_Fx_alpha2: {value: 5.63, sigma: 2.8, unit: 1/rad^2, description: "x force, alpha^2", source: "PARAMETERS.md mapping"}
+  C_Fx1: {value: -0.044, sigma: 0.022, unit: "-", description: "x force, constant (-C_D0)", source: "derived: -(B&M Aerosonde drag polar C_D0 0.043 + k (C_L0 + C_La a)^2) fitted over alpha -0.05..0.15 rad in wind axes"}
+  C_Fx_alpha: {value: -0.06, sigma: 0.06, unit: 1/rad, description: "x force, alpha", source: "derived: same wind-axis polar fit (F_x = -drag)"}
+  C_Fx_alpha2: {value: -0.73, sigma: 0.37, unit: 1/rad^2, description: "x force, alpha^2", source: "derived: same wind-axis polar fit, induced drag k C_La^2 with e 0.9"}
   C_Fx_beta2: {value: 0.0, sigma: 0.5, unit: 1/rad^2, description: "x force, beta^2", source: "no counterpart: 0, large sigma"}
   C_Fy1: {value: -0.98, sigma: 0.49, unit: 1/rad, description: "side force, beta", source: "Aerosonde C_Y_beta"}
   C_Fz1: {value: -0.23, sigma: 0.115, unit: "-", description: "z force, constant (-C_L0)", source: "PARAMETERS.md mapping"}
-  C_Fz_alpha: {value: -5.652, sigma: 2.8, unit: 1/rad, description: "z force, alpha", source: "PARAMETERS.md mapping"}
+  C_Fz_alpha: {value: -5.61, sigma: 2.8, unit: 1/rad, description: "z force, alpha", source: "Aerosonde -C_L_alpha (wind axes: F_z = -lift)"}
   C_Mx_da: {value: 0.17, sigma: 0.085, unit: 1/rad, description: "roll moment, aileron", source: "Aerosonde C_l_da"}
   C_Mx_beta: {value: -0.13, sigma: 0.065, unit: 1/rad, description: "roll moment, beta", source: "Aerosonde C_l_beta"}
   C_Mx_wx: {value: -0.51, sigma: 0.25, unit: "-", description: "roll moment, non-dimensional roll rate", source: "Aerosonde C_l_p"}

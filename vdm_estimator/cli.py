@@ -14,6 +14,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.demo",
     "vdm_estimator.config_cli",
     "vdm_estimator.codegen",
+    "vdm_estimator.sim.cli",
     "vdm_estimator.importers",
     "vdm_estimator.evaluation.cli",
 )
