@@ -2,7 +2,10 @@
 
 * :class:`TiltAhrs` integrates the gyros into ``q_nb`` (yaw arbitrary) and corrects roll/pitch
   towards the accelerometer's gravity direction after removing the kinematic acceleration
-  ``a_b = omega_b x [V, 0, 0] + [V_dot, 0, 0]`` (centripetal from the turn rate and GNSS speed V).
+  ``a_b = omega_b x [V, 0, 0] + [V_dot, 0, 0]`` (centripetal from the turn rate and the speed V:
+  true airspeed when available, else GNSS speed; V_dot from GNSS speed).
+* GNSS velocity is used as if current (latency is not compensated during alignment; 0.1-0.3 s
+  latency costs little because the EKF takes over after hand-over).
 * :class:`YawGsf` runs ``n_models`` small EKFs, state ``[v_N, v_E, delta]`` where the hypothesis
   attitude is ``R_i = R_z(delta_i) R_ahrs`` (a yaw rotation of the AHRS frame leaves roll and pitch
   unchanged). Each predicts horizontal velocity from ``R_i f_b`` and is corrected by GNSS
@@ -36,9 +39,13 @@ class TiltAhrs:
         self.speed = 0.0
         self.speed_dot = 0.0
         self.t_ns = 0
+        self.tas: float | None = None
+        self.tas_t_ns = 0
 
     def _up_meas(self, f_b: Arr, omega_b: Arr) -> Arr:
-        a_b = np.cross(omega_b, np.array([self.speed, 0.0, 0.0]))
+        fresh = self.tas is not None and self.t_ns - self.tas_t_ns < 1_000_000_000
+        v = self.tas if fresh and self.tas is not None else self.speed
+        a_b = np.cross(omega_b, np.array([v, 0.0, 0.0]))
         a_b[0] += self.speed_dot
         u = f_b - a_b
         return np.asarray(u / max(float(np.linalg.norm(u)), 1e-6))
@@ -46,6 +53,10 @@ class TiltAhrs:
     def set_speed(self, speed: float, speed_dot: float) -> None:
         """GNSS speed [m/s] and its rate [m/s^2] for the kinematic-acceleration correction."""
         self.speed, self.speed_dot = speed, speed_dot
+
+    def set_airspeed(self, t_ns: int, tas: float) -> None:
+        """True airspeed [m/s]; preferred over GNSS speed for the centripetal term (wind)."""
+        self.tas, self.tas_t_ns = tas, t_ns
 
     def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
         """One IMU sample (interval averages, stamped at the interval end)."""

@@ -210,10 +210,17 @@ class GiiNav:
         )
 
     def process_airspeed(self, t_ns: int, tas: float) -> bool:
-        """Pitot true airspeed along body x [m/s] + synthetic zero sideslip (wind states only)."""
+        """Pitot true airspeed along body x [m/s] + synthetic zero sideslip (wind states only).
+
+        Before alignment the airspeed feeds the tilt AHRS's centripetal correction. Samples
+        below 5 m/s are ignored (no fusion, not counted).
+        """
         if not math.isfinite(tas):
             raise ValueError(f"GiiNav.process_airspeed: tas must be finite, got {tas!r}")
-        if not (self.ekf.initialised and self.cfg.wind_states) or tas < 5.0:
+        if not self.ekf.initialised:
+            self.aligner.ahrs.set_airspeed(int(t_ns), float(tas))
+            return False
+        if not self.cfg.wind_states or tas < 5.0:
             return False
         cfg = self.cfg
         return self.ekf.fuse(
