@@ -78,7 +78,7 @@ def test_yaml_is_a_loadable_prior() -> None:
     res, truth = _run("tp2")
     table = yaml.safe_load(res.yaml_text)["coefficients"]
     assert set(table) == set(cfg.coefficient_names)
-    for name, entry in table.items():
+    for _name, entry in table.items():
         assert {"value", "sigma", "unit", "description", "source"} <= set(entry)
         assert entry["sigma"] > 0
     new = cfg.with_coefficients(

@@ -57,7 +57,8 @@ def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
         missing.append("atmosphere.rho")
     if missing:
         raise IdentificationError(
-            f"{path}: config lacks geometry/mass/inertia needed by identification: {', '.join(missing)}"
+            f"{path}: config lacks geometry/mass/inertia needed by identification: "
+            f"{', '.join(missing)}"
         )
     kind = (raw.get("platform") or {}).get("kind")
     placeholders: list[str] = []
@@ -101,7 +102,8 @@ def check_inputs(
     cmd_std = float(np.max(np.std(surf, axis=0))) if surf.size else 0.0
     if rate_std < 0.02 and cmd_std < 0.01:
         raise IdentificationError(
-            f"{fi.label}: no manoeuvres in [{lo:.1f}, {hi:.1f}] s (body-rate std {rate_std:.4f} rad/s, "
+            f"{fi.label}: no manoeuvres in [{lo:.1f}, {hi:.1f}] s "
+            f"(body-rate std {rate_std:.4f} rad/s, "
             f"surface-command std {cmd_std:.4f}); fly level flight at several speeds, orbits and "
             "figure-eights with control doublets"
         )
@@ -140,7 +142,8 @@ def identify(
     model = model_for(cfg.kind)
     if fi.u.ndim != 2 or fi.u.shape[1] != model.n_act:
         raise IdentificationError(
-            f"{fi.label}: commands have shape {fi.u.shape}, platform kind {cfg.kind!r} needs {model.n_act} channels"
+            f"{fi.label}: commands have shape {fi.u.shape}, platform kind {cfg.kind!r} "
+            f"needs {model.n_act} channels"
         )
     win = flight_window(fi, window)
     check_inputs(fi, win, min_duration_s)

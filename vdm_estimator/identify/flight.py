@@ -33,7 +33,8 @@ def load_flight(path: str | Path) -> FlightInputs:
         raise IdentificationError(f"{path}: no IMU stream ({keys.IMU})")
     if keys.GNSS_VEL not in have and keys.GNSS_POS not in have:
         raise IdentificationError(
-            f"{path}: no GNSS ({keys.GNSS_POS} / {keys.GNSS_VEL}); identification needs a flight with GNSS"
+            f"{path}: no GNSS ({keys.GNSS_POS} / {keys.GNSS_VEL}); "
+            "identification needs a flight with GNSS"
         )
     if keys.CC not in have or log.count(keys.CC) == 0:
         raise IdentificationError(f"{path}: no control commands in GPS time ({keys.CC})")

@@ -96,12 +96,21 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
             f"wind segment {k} [{res.seg_edges[k]:.1f}, {res.seg_edges[k + 1]:.1f}] s: "
             f"N {w[0]:.2f}+-{s[0]:.2f}  E {w[1]:.2f}+-{s[1]:.2f}  D {w[2]:.2f}+-{s[2]:.2f} m/s"
         )
+    poor = [g.group for g in res.groups.values() if g.explained < 0.5]
+    if poor:
+        lines.append(
+            f"WARNING: poor fit of {', '.join(poor)} (explained variance < 0.5): turbulence "
+            "(fly calibration flights in calm air) or dynamics the VDM lacks; do not trust "
+            "these equations' coefficients"
+        )
     sig = res.sigmas()
     for name, v in res.values().items():
-        if name.startswith("offset_"):
-            unit = "N" if "_F" in name else "N m"
+        if name.startswith("nuis:"):
+            grp, term = name[5:].split(":")
+            u_str = ("N" if grp[0] == "F" else "N m") if term == "one" else "-"
             lines.append(
-                f"unmodelled {name[7:]} offset: {v:.4g} +- {sig[name]:.2g} {unit} (not in the VDM)"
+                f"unmodelled {grp} {term} term: {v:.4g} +- {sig[name]:.2g} {u_str} "
+                "(not in the VDM: nuisance)"
             )
     lines.append("coefficient   value        sigma       prior        rel.sigma  determined")
     for r in reps:

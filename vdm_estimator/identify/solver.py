@@ -24,6 +24,7 @@ from vdm_estimator.identify.preprocess import Samples
 from vdm_estimator.identify.regressors import GROUPS, Geometry, PlatformModel, air_data
 
 Arr = npt.NDArray[np.float64]
+IntArr = npt.NDArray[np.intp]
 HUBER_K = 3.0  # only gross outliers: manoeuvre transients carry larger model error, not blunders
 
 
@@ -55,10 +56,18 @@ class FitResult:
     n_samples: int
 
     def values(self) -> dict[str, float]:
-        return {n: float(v) for g in self.groups.values() for n, v in zip(g.names, g.values)}
+        return {
+            n: float(v)
+            for g in self.groups.values()
+            for n, v in zip(g.names, g.values, strict=False)
+        }
 
     def sigmas(self) -> dict[str, float]:
-        return {n: float(s) for g in self.groups.values() for n, s in zip(g.names, g.sigmas)}
+        return {
+            n: float(s)
+            for g in self.groups.values()
+            for n, s in zip(g.names, g.sigmas, strict=False)
+        }
 
 
 def geometry(cfg: PlatformConfig) -> Geometry:
@@ -74,17 +83,17 @@ def targets(s: Samples, cfg: PlatformConfig) -> dict[str, Arr]:
     return {"force": (cfg.mass * s.f_b).reshape(-1), "Mx": M[:, 0], "My": M[:, 1], "Mz": M[:, 2]}
 
 
-def segment_index(t: Arr, seg_s: float) -> tuple[Arr, Arr]:
+def segment_index(t: Arr, seg_s: float) -> tuple[IntArr, Arr]:
     """Per-sample wind segment index and segment edges [s] (segments of about ``seg_s``)."""
     span = float(t[-1] - t[0])
     n_seg = max(1, int(round(span / seg_s))) if seg_s > 0 else 1
     edges = np.linspace(t[0], t[-1], n_seg + 1)
     idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, n_seg - 1)
-    return idx, edges
+    return np.asarray(idx, dtype=np.intp), np.asarray(edges, dtype=np.float64)
 
 
 def blocks_for_wind(
-    s: Samples, wind: Arr, seg: Arr, model: PlatformModel, geo: Geometry
+    s: Samples, wind: Arr, seg: IntArr, model: PlatformModel, geo: Geometry
 ) -> dict[str, Arr]:
     """Design matrices with the air data of the segment winds ``wind`` (n_seg, 3)."""
     V_b = np.einsum("nji,nj->ni", s.R_nb, s.v_n - wind[seg])
@@ -183,7 +192,7 @@ class _State:
     priors: dict[str, Prior]
 
 
-_Ctx = tuple[Samples, Arr, PlatformModel, Geometry, dict[str, Arr], _State, int]
+_Ctx = tuple[Samples, IntArr, PlatformModel, Geometry, dict[str, Arr], _State, int]
 
 
 def _vp_residual(wflat: Arr, ctx: _Ctx) -> Arr:
@@ -255,7 +264,7 @@ def fit(
 
 
 def _finish(
-    s: Samples, seg: Arr, edges: Arr, W: Arr, model: PlatformModel, geo: Geometry,
+    s: Samples, seg: IntArr, edges: Arr, W: Arr, model: PlatformModel, geo: Geometry,
     y: dict[str, Arr], thetas: dict[str, Arr], st: _State, nc: int,
 ) -> FitResult:  # fmt: skip
     """Joint covariance of (coefficients, wind) and the per-group statistics."""
@@ -286,9 +295,9 @@ def _finish(
     col = 0
     for grp in GROUPS:  # a-priori rows
         _, sg = st.priors[grp]
-        for j in np.flatnonzero(np.isfinite(sg) & (sg > 0)):
+        for jp in np.flatnonzero(np.isfinite(sg) & (sg > 0)).tolist():
             row = np.zeros((1, n_th + n_w))
-            row[0, col + j] = 1.0 / sg[j]
+            row[0, col + jp] = 1.0 / sg[jp]
             Jw = np.vstack([Jw, row])
         col += blocks[grp].shape[1]
     cs = _col_scale(Jw)

@@ -1,0 +1,99 @@
+"""``vdmnav identify`` on a simulated flight (the simulator's truth model is richer than the VDM).
+
+Calibration flights are flown in calm air (docs/new-platform.md): the test flies the simulator's
+90 s ``short`` mission with a steady wind and no turbulence, identifies through the CLI entry
+point and compares with the simulator's mapping of its truth onto the VDM's terms
+(``FlightInfo.extra["vdm_truth_coefficients"]``)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+sim_runner = pytest.importorskip("vdm_estimator.sim.runner")
+from vdm_estimator.config import load_platform_config  # noqa: E402
+from vdm_estimator.identify import cli  # noqa: E402
+from vdm_estimator.identify.api import identify, load_identification_config  # noqa: E402
+from vdm_estimator.identify.flight import load_flight  # noqa: E402
+from vdm_estimator.sim import scenarios  # noqa: E402
+from vdm_estimator.sim.output import write_flight  # noqa: E402
+from vdm_estimator.sim.wind import WindConfig  # noqa: E402
+
+# Terms whose truth counterpart the VDM has and this mission excites (pitch, yaw, lift, thrust).
+EXCITED = ("C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", "C_Fy1", "C_FT3")
+
+
+@pytest.fixture(scope="module")
+def calm_flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    base = scenarios.SCENARIOS["short"]
+    sc = dataclasses.replace(
+        base,
+        name="identify_calm",
+        wind=WindConfig(mean_n=(4.0, -2.0, 0.0), variation=0.0, turbulence="none"),
+    )
+    scenarios.SCENARIOS[sc.name] = sc
+    try:
+        run = sim_runner.simulate(sc.name, sim_runner.SimSettings(seed=0))
+    finally:
+        del scenarios.SCENARIOS[sc.name]
+    path = tmp_path_factory.mktemp("identify") / "calm.mcap"
+    write_flight(run, path)
+    return path
+
+
+def test_cli_writes_usable_coefficients(
+    calm_flight: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    parser = argparse.ArgumentParser()
+    cli.add_parser(parser.add_subparsers())
+    out = tmp_path / "coefs.yaml"
+    args = parser.parse_args(["identify", str(calm_flight), "--platform", "tp2", "-o", str(out)])
+    assert args.func(args) == 0
+    text = capsys.readouterr().out
+    assert "explained" in text and "wind segment 0" in text
+    table = yaml.safe_load(out.read_text())["coefficients"]
+    cfg = load_platform_config("tp2")
+    new = cfg.with_coefficients(
+        {k: v["value"] for k, v in table.items()}, {k: v["sigma"] for k, v in table.items()}
+    )
+    assert new.coefficient_names == cfg.coefficient_names
+
+
+def test_excited_coefficients_match_truth_mapping(calm_flight: Path) -> None:
+    fi = load_flight(calm_flight)
+    assert fi.truth, "simulator did not store vdm_truth_coefficients"
+    res = identify(fi, load_identification_config("tp2"))
+    assert res.fit.wind[0] == pytest.approx([4.0, -2.0, 0.0], abs=0.1)
+    reps = {r.name: r for r in res.coefficients}
+    for name in EXCITED:
+        r = reps[name]
+        assert r.determined, name
+        assert abs(r.value - fi.truth[name]) < 4.0 * r.sigma, (
+            name,
+            r.value,
+            r.sigma,
+            fi.truth[name],
+        )
+    # The constant-drag / J^2-thrust pair is structurally collinear: flagged or loose, never tight.
+    flagged = [r.name for r in res.coefficients if not r.determined]
+    assert flagged, "a 90 s flight cannot determine every coefficient"
+
+
+def test_flight_without_gnss_is_rejected(calm_flight: Path, tmp_path: Path) -> None:
+    from shared import keys
+    from shared.flightlog import FlightLogWriter, read_flight
+
+    log = read_flight(calm_flight)
+    path = tmp_path / "nognss.mcap"
+    with FlightLogWriter(path, log.info) as w:
+        for suffix, t, msg in log.messages():
+            if suffix not in (keys.GNSS_POS, keys.GNSS_VEL):
+                w.write(suffix, msg, t)
+    from vdm_estimator.identify import IdentificationError
+
+    with pytest.raises(IdentificationError, match="no GNSS"):
+        load_flight(path)
