@@ -80,6 +80,9 @@ def test_wind_dead_reckoning_beats_inertial_coasting(truth_wind: Truth) -> None:
     e_dr = _outage_error(dr, truth_wind, OUT[1] - 1.0)
     assert e_dr < 40.0
     assert e_dr < 0.6 * e_ins, (e_dr, e_ins)
+    # and the dead-reckoning covariance covers its error (3 sigma per horizontal axis)
+    k = int(np.searchsorted((dr.t_ns - truth_wind.t_ns[0]) * 1e-9, OUT[1] - 1.0))
+    assert e_dr < 3.0 * float(np.hypot(*dr.pos_sigma[k, 0:2]))
     assert ins_nav.suppressed > 0 and dr_nav.suppressed == ins_nav.suppressed
 
 
