@@ -42,7 +42,9 @@ def test_recovers_truth_within_sigma(name: str) -> None:
         if r.determined:
             assert abs(z) < 4.0, (r.name, r.value, r.sigma, truth[r.name])
             checked += 1
-    assert checked >= len(res.coefficients) - 4
+    flagged = {r.name for r in res.coefficients if not r.determined}
+    assert flagged <= COLLINEAR, flagged  # only the structurally collinear drag/thrust family
+    assert checked >= len(res.coefficients) - 6
     for g in res.fit.groups.values():
         if g.group != "Mz" or name == "tp2":
             assert g.explained > 0.9, g
