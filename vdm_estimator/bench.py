@@ -147,7 +147,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--json", action="store_true", help="print only the JSON object")
     p.add_argument("--config", default="tp2", help="platform config (name or path)")
     p.add_argument("-n", type=int, default=300, help="samples per timing")
-    p.add_argument("--flight-s", type=float, default=30.0, help="synthetic flight length [s]")
+    p.add_argument("--flight-s", type=float, default=120.0, help="synthetic flight length [s]")
     p.set_defaults(func=run)
 
 

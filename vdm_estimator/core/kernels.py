@@ -16,7 +16,10 @@ def joseph_update(
     """Gated Kalman update in Joseph form, in place on ``P`` (n, n).
 
     ``S = H P H^T + R``; ``nis = y^T S^-1 y``; if ``nis <= gate`` (or ``force``):
-    ``K = P H^T S^-1``, ``P <- (I - K H) P (I - K H)^T + K R K^T`` (symmetrised), ``dx = K y``.
+    ``K = P H^T S^-1``, ``P <- (I - K H) P (I - K H)^T + K R K^T``, ``dx = K y``. The Joseph
+    product is evaluated in its exactly expanded form ``P - K B^T - B K^T + K S K^T``
+    (``B = P H^T``), which keeps its symmetry and its second-order insensitivity to errors in
+    ``K`` at ``O(n^2 m)`` instead of ``O(n^3)`` cost.
     Returns ``(accepted, nis)``; a non-positive-definite ``S`` is rejected with ``nis = inf``.
     """
     n = P.shape[0]
@@ -47,18 +50,41 @@ def joseph_update(
         nis += w[i] * w[i]
     if not np.isfinite(nis) or (nis > gate and not force):
         return False, nis
-    Sinv = np.linalg.inv(S)
-    K = PHt @ Sinv
-    A = -K @ H
+    # K = B S^-1 with B = P H^T, by the Cholesky factor: K^T = S^-1 B^T
+    Kt = np.empty((m, n))
+    for c in range(n):
+        v = np.empty(m)
+        for i in range(m):  # forward: L v = B[c]
+            acc = PHt[c, i]
+            for k in range(i):
+                acc -= L[i, k] * v[k]
+            v[i] = acc / L[i, i]
+        for i in range(m - 1, -1, -1):  # backward: L^T kt = v
+            acc = v[i]
+            for k in range(i + 1, m):
+                acc -= L[k, i] * Kt[k, c]
+            Kt[i, c] = acc / L[i, i]
+    # Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded exactly (valid for any K):
+    # P - K B^T - B K^T + K S K^T, at O(n^2 m) cost
+    KS = np.zeros((n, m))
     for i in range(n):
-        A[i, i] += 1.0
-    Pn = A @ P @ A.T + K @ R @ K.T
+        for a in range(m):
+            acc = 0.0
+            for b in range(m):
+                acc += Kt[b, i] * S[b, a]
+            KS[i, a] = acc
     for i in range(n):
         for j in range(i, n):
-            v = 0.5 * (Pn[i, j] + Pn[j, i])
-            P[i, j] = v
-            P[j, i] = v
-    dx_out[:] = K @ y
+            acc = P[i, j]
+            for a in range(m):
+                acc += -Kt[a, i] * PHt[j, a] - PHt[i, a] * Kt[a, j] + KS[i, a] * Kt[a, j]
+            P[i, j] = acc
+            P[j, i] = acc
+    for i in range(n):
+        acc = 0.0
+        for a in range(m):
+            acc += Kt[a, i] * y[a]
+        dx_out[i] = acc
     return True, nis
 
 

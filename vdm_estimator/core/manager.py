@@ -221,7 +221,8 @@ class ResourceManager:
                     factory = self._switch[1]
                     self._switch = None
                     self.switch_now(factory)
-            self._trim()
+            if n:
+                self._trim()
             return n
 
     def _command(self, t_ns: int) -> Arr:

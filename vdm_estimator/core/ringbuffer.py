@@ -138,13 +138,14 @@ class RingBuffer(Generic[T]):
         return None
 
     def _last_below(self, t_ns: int) -> int:
-        """Logical index of the newest sample with time < t_ns (-1 if none); scans from the
-        newest end, O(1) for the usual in-order, recent queries."""
-        i = self._n - 1
-        cap, head, ts = self._cap, self._head, self._t
-        while i >= 0 and ts[(head + i) % cap] >= t_ns:
-            i -= 1
-        return i
+        """Logical index of the newest sample with time < t_ns (-1 if none); checks the two
+        newest first (the usual recent query), else binary search."""
+        n = self._n
+        if n and self.t_at(n - 1) < t_ns:
+            return n - 1
+        if n > 1 and self.t_at(n - 2) < t_ns:
+            return n - 2
+        return self._lower_bound(t_ns) - 1
 
     def latest_at_or_before(self, t_ns: int) -> tuple[int, T] | None:
         """Newest sample with time <= t_ns as ``(t_ns, value)``, or None."""

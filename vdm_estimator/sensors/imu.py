@@ -20,9 +20,12 @@ class Imu(GeneratedSensor):
     name = "imu"
     dim = 6
     message = ImuSample
+    _R: Arr | None = None  # constant (configured), shared by all samples
 
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:
         """(z, R) of an :class:`ImuSample`."""
         self.check(msg)
-        s = np.concatenate([self.noise("sigma_f", 3), self.noise("sigma_w", 3)])
-        return np.array([*msg.f_b, *msg.omega_b], dtype=np.float64), np.diag(s * s)
+        if self._R is None:
+            s = np.concatenate([self.noise("sigma_f", 3), self.noise("sigma_w", 3)])
+            self._R = np.diag(s * s)
+        return np.array([*msg.f_b, *msg.omega_b], dtype=np.float64), self._R
