@@ -48,6 +48,8 @@ def test_vdm_initial_state_after_airborne_hold(truth_wind: Truth) -> None:
     assert np.linalg.eigvalsh(init.covariance).min() > 0
     assert np.linalg.norm(init.v_n - truth_wind.v_n[700]) < 0.2
     assert init.wind_n is None
+    assert init.omega_b is not None
+    assert np.linalg.norm(init.omega_b - truth_wind.omega_b[699]) < 1e-3
 
 
 def test_gnss_suppression_is_counted_and_coasts(truth_wind: Truth) -> None:

@@ -48,7 +48,8 @@ class VdmInitialState:
     ``lla`` CoM [rad, rad, m], ``v_n`` [m/s], ``q_nb``, ``bias_f`` [m/s^2], ``bias_w`` [rad/s];
     ``covariance`` (15, 15) of ``[dp_NED (m), dv_n, dtheta_b (body right-perturbation, rad),
     db_f, db_w]`` (``docs/conventions.md``); ``wind_n``/``wind_cov`` (3,)/(3, 3) when the
-    navigator estimates wind (dead-reckoning variant), else None.
+    navigator estimates wind (dead-reckoning variant), else None; ``omega_b`` (3,) [rad/s] the
+    last bias-corrected gyro sample (for the VDM angular-velocity state).
     """
 
     t_ns: int
@@ -60,6 +61,7 @@ class VdmInitialState:
     covariance: Arr
     wind_n: Arr | None = None
     wind_cov: Arr | None = None
+    omega_b: Arr | None = None
 
 
 def _check_vec(name: str, v: Arr, size: int) -> Arr:
@@ -305,4 +307,5 @@ class GiiNav:
             P[0:15, 0:15].copy(),
             s.wind_n,
             P[15:18, 15:18].copy() if P.shape[0] == 18 else None,
+            self.ekf.x[kern.WLAST : kern.WLAST + 3] - s.bias_w,
         )
