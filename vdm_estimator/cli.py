@@ -17,6 +17,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.sim.cli",
     "vdm_estimator.importers",
     "vdm_estimator.evaluation.cli",
+    "vdm_estimator.giinav.bench",
 )
 
 
