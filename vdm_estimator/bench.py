@@ -115,7 +115,7 @@ def _replay(rm: ResourceManager, fl: SyntheticFlight, t_end_ns: int) -> None:
 
 
 def bench(
-    cfg: PlatformConfig, n: int = 300, n_switch: int = 5, flight_s: float = 30.0
+    cfg: PlatformConfig, n: int = 300, n_switch: int = 5, flight_s: float = 120.0
 ) -> dict[str, Any]:
     """Run the benchmark; returns the JSON-ready dict."""
     full = load_platform(cfg)

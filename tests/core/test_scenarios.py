@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ import pytest
 from shared import earth, keys
 from shared.messages import Message
 from shared.rotations import quat_conj, quat_log, quat_mult
+from vdm_estimator import navigate
 from vdm_estimator.bench import TruthInit
 from vdm_estimator.config import load_platform_config
 from vdm_estimator.core.manager import ResourceManager
@@ -35,9 +38,10 @@ def run_vdm(
     reduce_after_s: float = -1.0,
     t_end_s: float = 60.0,
     gnss_wait_s: float | None = None,
+    platform: str = "tp2",
 ) -> tuple[ResourceManager, dict[int, np.ndarray]]:
     """Start from the (perturbed) truth, deliver messages at t + delay, record x per epoch."""
-    cfg = load_platform_config("tp2")
+    cfg = load_platform_config(platform)
     pl = load_platform(cfg)
     init = TruthInit(pl, fl, 0)
     rng = np.random.default_rng(5)
@@ -158,3 +162,40 @@ def test_reduction_no_jump_and_rms_within_10_percent(flight: SyntheticFlight) ->
         return float(np.sqrt(np.mean(np.sum(e[n:, :3] ** 2, axis=1))))
 
     assert rms(eb) <= 1.1 * rms(ea) + 0.05, (rms(eb), rms(ea))
+
+
+def test_delta_wing_runs_and_tracks_truth() -> None:
+    # Given a short delta-wing flight (39-state layout: nothing in the filter assumes 47)
+    pl = load_platform(load_platform_config("concordes"))
+    fl = simulate(pl, 8.0, seed=2, settle_s=0.0)
+    # When the VDM filter fuses it
+    rm, sol = run_vdm(fl, t_end_s=8.0, platform="concordes")
+    # Then it ran every epoch in its own layout and stays within a few metres of the truth
+    assert rm.ekf.platform.n_x == pl.n_x != 47 and len(sol) >= 790
+    e = errors(fl, rm, sol)
+    assert np.all(np.isfinite(e)) and np.abs(e[:, :3]).max() < 5.0
+    assert rm.stats()["gnss_pos"].accepted >= 35
+
+
+def test_navigate_cli_writes_solution(flight: SyntheticFlight, tmp_path: Path) -> None:
+    # Given a flight log of the synthetic flight with one outage declared
+    from shared.flightlog import FlightInfo, FlightLogWriter
+
+    t0 = int(flight.t_ns[0])
+    path = tmp_path / "flight.mcap"
+    info = FlightInfo("synthetic", "tp2", t0, 100.0, ((60.0, 10.0),))
+    with FlightLogWriter(path, info) as w:
+        for s, t, m in flight.messages:
+            w.write(s, m, t)
+    # When `vdmnav navigate` runs over it
+    p = argparse.ArgumentParser()
+    navigate.add_parser(p.add_subparsers())
+    out = tmp_path / "sol.npz"
+    args = p.parse_args(["navigate", str(path), "--config", "tp2", "-o", str(out)])
+    assert args.func(args) == 0
+    # Then the solution file holds the VDM and GiiNav solutions and the outage
+    sol = np.load(out)
+    assert sol["t_ns"].size > 1000 and sol["state"].shape[1] >= 47
+    assert set(sol["n_state"].tolist()) == {47}
+    assert sol["outages_ns"].tolist() == [[t0 + 60 * S, t0 + 70 * S]]
+    assert sol["giinav_lla"].shape[0] > 100 and np.all(np.isfinite(sol["lla"]))
