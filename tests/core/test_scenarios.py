@@ -199,3 +199,14 @@ def test_navigate_cli_writes_solution(flight: SyntheticFlight, tmp_path: Path) -
     assert set(sol["n_state"].tolist()) == {47}
     assert sol["outages_ns"].tolist() == [[t0 + 60 * S, t0 + 70 * S]]
     assert sol["giinav_lla"].shape[0] > 100 and np.all(np.isfinite(sol["lla"]))
+
+
+def test_reduce_on_command(flight: SyntheticFlight) -> None:
+    from vdm_estimator.core.vdm import reduce_now
+
+    rm, _ = run_vdm(flight, t_end_s=2.0, reduce_after_s=100.0)
+    x_before = rm.ekf.x[:10].copy()
+    assert reduce_now(rm) and rm.ekf.platform.n_x == 26
+    assert np.array_equal(rm.ekf.x[:10], x_before)
+    assert not reduce_now(rm)
+    assert rm.history.n_dx == 25

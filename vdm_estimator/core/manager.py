@@ -281,6 +281,10 @@ class ResourceManager:
         """Switch layouts (:meth:`switch_now`) after the first epoch at or after ``at_ns``."""
         self._switch = (int(at_ns), factory)
 
+    def cancel_switch(self) -> None:
+        """Forget a scheduled switch."""
+        self._switch = None
+
     def switch_now(self, factory: SwitchFactory) -> None:
         """Switch now to ``factory(x) -> (platform, converter)`` (e.g. on command)."""
         with self.lock:

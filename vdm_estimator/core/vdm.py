@@ -71,3 +71,17 @@ def build_vdm(
     if after >= 0:
         rm.schedule_switch(nav.t_ns + round(after * 1e9), make_reducer(full))
     return rm
+
+
+def reduce_now(rm: ResourceManager) -> bool:
+    """Switch ``rm`` to the reduced layout now (e.g. on a ``cmd/reduce_state`` command).
+
+    Returns False (and does nothing) if it is already reduced. Cancels a scheduled switch.
+    """
+    pl = rm.ekf.platform
+    if pl.reduced or not isinstance(pl, VdmPlatform):
+        return False
+    factory = make_reducer(pl)  # loads the reduced model outside the critical section
+    rm.cancel_switch()
+    rm.switch_now(factory)
+    return True
