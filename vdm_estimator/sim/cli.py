@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from vdm_estimator.sim import options as opt
 from vdm_estimator.sim.output import write_flight
 from vdm_estimator.sim.runner import SimSettings, SimulationError, simulate, summary
 from vdm_estimator.sim.scenarios import SCENARIOS
@@ -32,6 +33,44 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         default=None,
         help="IMU rate [Hz], 100-2000, dividing 1e9 (default: the IMU model's)",
     )
+    p.add_argument(
+        "--wind-speed",
+        type=opt.wind_speed_arg,
+        default=None,
+        metavar="M_S",
+        help="mean wind speed [m/s], 0-30 (default: the scenario's)",
+    )
+    p.add_argument(
+        "--wind-dir",
+        type=opt.wind_dir_arg,
+        default=None,
+        metavar="DEG",
+        help="direction the mean wind blows from [deg from North] (default: the "
+        "scenario's; North for a calm scenario)",
+    )
+    p.add_argument(
+        "--turbulence",
+        type=opt.turbulence_arg,
+        default=None,
+        metavar="none|light|moderate",
+        help="Dryden turbulence level (default: the scenario's)",
+    )
+    p.add_argument(
+        "--gnss-latency-ms",
+        type=opt.latency_arg,
+        default=None,
+        metavar="MEAN[:MAX]",
+        help="GNSS latency mean and maximum [ms] (default max 2 MEAN; default: "
+        "sensors.yaml's model, mean ~95 ms)",
+    )
+    p.add_argument(
+        "--coef-error",
+        type=opt.coef_error_arg,
+        default=None,
+        metavar="FRACTION",
+        help="relative error of the truth aerodynamic/propulsion coefficients w.r.t. "
+        "the a-priori ones, 0-1 (default: the truth YAML's, 0.2)",
+    )
     p.add_argument("-o", "--output", type=Path, help="output flight log (.mcap)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     p.set_defaults(func=run)
@@ -49,8 +88,11 @@ def run(args: argparse.Namespace) -> int:
         print("vdmnav simulate: --scenario NAME and -o FLIGHT are required (or --list)",
               file=sys.stderr)  # fmt: skip
         return 2
-    settings = SimSettings(seed=args.seed, duration_s=args.duration, imu=args.imu,
-                           imu_rate_hz=args.imu_rate)  # fmt: skip
+    settings = SimSettings(
+        seed=args.seed, duration_s=args.duration, imu=args.imu, imu_rate_hz=args.imu_rate,
+        perturbation=args.coef_error, wind_speed=args.wind_speed, wind_dir_deg=args.wind_dir,
+        turbulence=args.turbulence, gnss_latency_s=args.gnss_latency_ms,
+    )  # fmt: skip
     t = time.perf_counter()
     try:
         sim = simulate(args.scenario, settings)

@@ -161,23 +161,42 @@ def load_truth(platform: str, path: Path | None = None) -> TruthModel:
     )
 
 
+#: largest coefficient error fraction :func:`perturb` accepts (``--coef-error``)
+MAX_FRACTION = 1.0
+#: up to this fraction the factor is linear, ``1 + f z`` (the configured default regime)
+LINEAR_MAX = 0.45
+
+
+def coefficient_factors(f: float, z: np.ndarray) -> np.ndarray:
+    """Multiplicative coefficient factors for fraction ``f`` and clipped normals ``z``.
+
+    ``1 + f z`` for ``f <= LINEAR_MAX`` (signs kept since ``|z| <= 2``); above, the sign-keeping
+    form ``(1 + f |z|) ** sign(z)`` (identical for ``z >= 0``, ``1 / (1 + f |z|)`` below), so a
+    100 % error multiplies or divides a coefficient by ``1 + |z|``."""
+    if f <= LINEAR_MAX:
+        return np.asarray(1.0 + f * z)
+    return np.asarray((1.0 + f * np.abs(z)) ** np.sign(z))
+
+
 def perturb(
     model: TruthModel, fraction: float | None = None, seed: int | None = None
 ) -> TruthModel:
     """Multiply each coefficient of :data:`PERTURBED` (and each group of :data:`PROP_GROUPS`) by
-    ``1 + fraction * z``, z ~ N(0, 1) clipped to +/-2 (signs are kept for fraction <= 0.45).
-    Deterministic in ``seed`` (default: the model's ``airframe_seed``)."""
+    :func:`coefficient_factors` of ``fraction`` and z ~ N(0, 1) clipped to +/-2.
+    Deterministic in ``seed`` (default: the model's ``airframe_seed``); the same z for every
+    fraction, so a larger fraction moves the same coefficients further the same way."""
     f = model.fraction if fraction is None else fraction
-    if not 0.0 <= f <= 0.45:
-        raise SimConfigError(f"perturbation fraction {f} outside [0, 0.45]")
+    if not 0.0 <= f <= MAX_FRACTION:
+        raise SimConfigError(f"perturbation fraction {f} outside [0, {MAX_FRACTION}]")
     rng = np.random.default_rng(model.airframe_seed if seed is None else seed)
     z = np.clip(rng.standard_normal(len(PERTURBED) + len(PROP_GROUPS)), -2.0, 2.0)
+    k = coefficient_factors(f, z)
     P = model.P.copy()
-    for name, zi in zip(PERTURBED, z, strict=False):
-        P[L.P_INDEX[name]] *= 1.0 + f * zi
-    for group, zi in zip(PROP_GROUPS, z[len(PERTURBED) :], strict=True):
+    for name, ki in zip(PERTURBED, k, strict=False):
+        P[L.P_INDEX[name]] *= ki
+    for group, ki in zip(PROP_GROUPS, k[len(PERTURBED) :], strict=True):
         for name in group:
-            P[L.P_INDEX[name]] *= 1.0 + f * zi
+            P[L.P_INDEX[name]] *= ki
     return replace(model, P=P, fraction=f)
 
 

@@ -34,9 +34,11 @@ from shared.messages import (
 from vdm_estimator.sim import layout as L  # noqa: N812
 from vdm_estimator.sim import sensors as sn
 from vdm_estimator.sim.clocks import stamp_ap_ns, time_sync_samples
+from vdm_estimator.sim.config import CONFIG_DIR, load_yaml
 from vdm_estimator.sim.runner import SimRun
 from vdm_estimator.sim.scenarios import T0_GPS_S
 from vdm_estimator.sim.trim import actuator_truth, vdm_truth_coefficients
+from vdm_estimator.sim.wind import direction_from_deg
 
 SOURCE = "sim"
 Item = tuple[str, int, Message]  # (suffix, log_time_ns, message)
@@ -160,12 +162,50 @@ def messages(run: SimRun) -> list[Item]:
     return items
 
 
+def apriori_coefficients(platform: str) -> dict[str, float]:
+    """The a-priori coefficient values of ``configs/<platform>.yaml`` ({} if it is absent)."""
+    path = CONFIG_DIR.parent / f"{platform}.yaml"
+    if not path.exists():
+        return {}
+    coefs = load_yaml(path).get("coefficients", {})
+    return {k: float(v["value"]) for k, v in coefs.items() if isinstance(v, dict) and "value" in v}
+
+
+def coefficient_errors(
+    truth: dict[str, float], apriori: dict[str, float]
+) -> dict[str, float | None]:
+    """Relative difference ``(truth - apriori) / |apriori|`` per VDM coefficient (None where the
+    a-priori value is 0 or missing)."""
+    return {k: (v - apriori[k]) / abs(apriori[k]) if apriori.get(k) else None
+            for k, v in truth.items()}  # fmt: skip
+
+
+def gnss_latency_summary(run: SimRun) -> dict[str, object]:
+    """The GNSS latency model and its realisation in this flight (the draw of the stream):
+    mean, max, p95 [s] and the number of fixes arriving before an earlier one."""
+    cfg = _cfg(run, "gnss")
+    idx = _every(run, float(cfg["rate_hz"]))
+    g = sn.gnss_samples(run.store[idx], 1.0 / float(cfg["rate_hz"]), run.model.r_bG, cfg,
+                        _sensor_rngs(run)[1])  # fmt: skip
+    lat = g["latency"]
+    arrival = idx * run.dt_store + lat
+    if "latency_mean_s" in cfg:
+        model: dict[str, object] = {"kind": "beta", "mean_s": cfg["latency_mean_s"],
+                                    "max_s": cfg["latency_max_s"]}  # fmt: skip
+    else:
+        model = {"kind": "base+exp+spikes", **{k: cfg[k] for k in cfg if k.startswith("latency")}}
+    late = arrival[1:] < np.maximum.accumulate(arrival)[:-1]
+    return {"model": model, "mean_s": float(lat.mean()), "max_s": float(lat.max()),
+            "p95_s": float(np.percentile(lat, 95)), "out_of_order": int(np.sum(late))}  # fmt: skip
+
+
 def flight_info(run: SimRun) -> FlightInfo:
     """The flight's :class:`FlightInfo` (outages clipped to the flown duration)."""
     m, tr = run.model, run.trim
     outages = tuple((s, min(d, run.duration_s - s)) for s, d in run.scenario.outages
                     if s < run.duration_s)  # fmt: skip
     coefs = vdm_truth_coefficients(m, tr)
+    apriori = apriori_coefficients(m.platform)
     extra = {
         "simulator": "vdm_estimator.sim",
         "apriori_config": f"configs/{m.platform}.yaml",
@@ -207,6 +247,12 @@ def flight_info(run: SimRun) -> FlightInfo:
                 "turbulence": run.scenario.wind.turbulence,
             }
         ),  # fmt: skip
+        "wind_speed_mps": repr(float(np.hypot(*run.scenario.wind.mean_n[:2]))),
+        "wind_dir_from_deg": repr(direction_from_deg(run.scenario.wind)),
+        "gnss_latency": json.dumps(gnss_latency_summary(run)),
+        "sim_settings": json.dumps(run.settings.as_dict()),
+        "apriori_coefficients": json.dumps(apriori, sort_keys=True),
+        "vdm_coefficient_errors": json.dumps(coefficient_errors(coefs, apriori), sort_keys=True),
         "description": run.scenario.description,
     }
     return FlightInfo(run.scenario.name, m.platform, t0_ns(), run.duration_s, outages,

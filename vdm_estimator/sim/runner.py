@@ -6,11 +6,13 @@ Sensor messages are produced from the run by :mod:`vdm_estimator.sim.output`.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
 from vdm_estimator.sim import layout as L  # noqa: N812
+from vdm_estimator.sim import options as opt
 from vdm_estimator.sim.autopilot import NS_AP, S_HCMD
 from vdm_estimator.sim.clocks import ApClock, make_clock, tick_steps
 from vdm_estimator.sim.config import TruthModel, load_imu, load_sensors, load_truth, perturb
@@ -18,7 +20,7 @@ from vdm_estimator.sim.integrate import run_loop
 from vdm_estimator.sim.missions import as_array
 from vdm_estimator.sim.scenarios import Scenario, get_scenario, home_lla
 from vdm_estimator.sim.trim import Trim, trim
-from vdm_estimator.sim.wind import wind_series
+from vdm_estimator.sim.wind import wind_series, with_overrides
 
 SIM_RATE_HZ = 500
 
@@ -30,7 +32,9 @@ class SimulationError(RuntimeError):
 @dataclass(frozen=True)
 class SimSettings:
     """Run settings: seed, optional duration [s], IMU model/rate, integration rate [Hz],
-    coefficient perturbation fraction (None: the truth YAML's)."""
+    coefficient error fraction ``perturbation`` (None: the truth YAML's), and the sensitivity
+    options (None: the scenario's / sensors.yaml's): mean wind speed [m/s], wind direction
+    (blowing from, [deg]), turbulence level, GNSS latency (mean [s], max [s] or None)."""
 
     seed: int = 0
     duration_s: float | None = None
@@ -38,6 +42,40 @@ class SimSettings:
     imu_rate_hz: int | None = None
     sim_rate_hz: int = SIM_RATE_HZ
     perturbation: float | None = None
+    wind_speed: float | None = None
+    wind_dir_deg: float | None = None
+    turbulence: str | None = None
+    gnss_latency_s: tuple[float, float | None] | None = None
+
+    def __post_init__(self) -> None:
+        if self.perturbation is not None:
+            opt.check_coef_error(self.perturbation, "SimSettings.perturbation")
+        if self.wind_speed is not None:
+            opt.check_wind_speed(self.wind_speed, "SimSettings.wind_speed")
+        if self.wind_dir_deg is not None:
+            opt.check_wind_dir(self.wind_dir_deg, "SimSettings.wind_dir_deg")
+        if self.turbulence is not None:
+            opt.check_turbulence(self.turbulence, "SimSettings.turbulence")
+        if self.gnss_latency_s is not None:
+            opt.check_latency(*self.gnss_latency_s, where="SimSettings.gnss_latency_s")
+
+    def as_dict(self) -> dict[str, object]:
+        """The settings as JSON-ready values (for ``FlightInfo.extra``)."""
+        d: dict[str, object] = dict(self.__dict__)
+        if self.gnss_latency_s is not None:
+            d["gnss_latency_s"] = list(self.gnss_latency_s)
+        return d
+
+
+def sensors_with_latency(sens: dict[str, Any], st: SimSettings) -> dict[str, Any]:
+    """``sensors.yaml`` settings with ``st.gnss_latency_s`` applied to the GNSS group."""
+    if st.gnss_latency_s is None:
+        return sens
+    mean_s, max_s = st.gnss_latency_s
+    gnss = dict(sens["gnss"])
+    gnss["latency_mean_s"] = mean_s
+    gnss["latency_max_s"] = 2.0 * mean_s if max_s is None else max_s
+    return {**sens, "gnss": gnss}
 
 
 @dataclass(frozen=True)
@@ -87,13 +125,14 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     """Fly scenario ``name``; deterministic in ``settings.seed``. Raises
     :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario."""
     st = settings or SimSettings()
-    sc = get_scenario(name)
+    sc0 = get_scenario(name)
+    sc = replace(sc0, wind=with_overrides(sc0.wind, st.wind_speed, st.wind_dir_deg, st.turbulence))
     duration = sc.duration_s if st.duration_s is None else float(st.duration_s)
     if not duration > 0.0:
         raise ValueError(f"simulate: duration must be > 0 s, got {duration}")
     model = perturb(load_truth(sc.platform), st.perturbation)
     imu_cfg = load_imu(st.imu or sc.imu)
-    sens = load_sensors()
+    sens = sensors_with_latency(load_sensors(), st)
     imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
     if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
         raise ValueError(f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")

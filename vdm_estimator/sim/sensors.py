@@ -154,6 +154,19 @@ def antenna_truth(rows: np.ndarray, r_bG: np.ndarray) -> tuple[np.ndarray, np.nd
     return pos, vel
 
 
+def gnss_latency(n: int, mean_s: float, max_s: float | None,
+                 rng: np.random.Generator) -> np.ndarray:  # fmt: skip
+    """``n`` GNSS latencies [s] with mean ``mean_s`` and maximum ``max_s`` (default 2 mean):
+    ``lo + (max - lo) B``, ``lo = mean / 2``, B ~ Beta(2, b) with b set for the mean (a skewed
+    bump with a tail towards the maximum); constant when ``max == mean``."""
+    hi = 2.0 * mean_s if max_s is None else float(max_s)
+    lo = 0.5 * mean_s
+    if mean_s <= 0.0 or hi - mean_s <= 1e-12 * max(hi, 1.0):
+        return np.full(n, mean_s)
+    b = 2.0 * (hi - mean_s) / (mean_s - lo)
+    return np.asarray(lo + (hi - lo) * rng.beta(2.0, b, n))
+
+
 def gnss_samples(rows: np.ndarray, dt: float, r_bG: np.ndarray, cfg: dict[str, Any],
                  rng: np.random.Generator) -> dict[str, np.ndarray]:  # fmt: skip
     """GNSS fixes at the given rows (period ``dt``): ``lla`` (N, 3), ``v_n`` (N, 3),
@@ -164,10 +177,13 @@ def gnss_samples(rows: np.ndarray, dt: float, r_bG: np.ndarray, cfg: dict[str, A
     err += rng.standard_normal((n, 3)) * np.asarray(cfg["white_sigma_ned_m"])
     lat_lon_h = ned_offset_to_lla(pos, err)
     v = vel + rng.standard_normal((n, 3)) * np.asarray(cfg["vel_sigma_ned_mps"])
-    lat = float(cfg["latency_base_s"]) + rng.exponential(float(cfg["latency_exp_mean_s"]), n)
-    spike = rng.uniform(0.0, 1.0, n) < float(cfg["latency_spike_prob"])
-    lo, hi = cfg["latency_spike_s"]
-    lat[spike] += rng.uniform(float(lo), float(hi), int(spike.sum()))
+    if "latency_mean_s" in cfg:
+        lat = gnss_latency(n, float(cfg["latency_mean_s"]), cfg.get("latency_max_s"), rng)
+    else:
+        lat = float(cfg["latency_base_s"]) + rng.exponential(float(cfg["latency_exp_mean_s"]), n)
+        spike = rng.uniform(0.0, 1.0, n) < float(cfg["latency_spike_prob"])
+        lo, hi = cfg["latency_spike_s"]
+        lat[spike] += rng.uniform(float(lo), float(hi), int(spike.sum()))
     return {"lla": lat_lon_h, "v_n": v, "latency": lat, "pos_err_ned": err}
 
 

@@ -9,7 +9,7 @@ is not rotated with the course). Levels follow Beard & McLain's low-altitude tab
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.signal import bilinear, lfilter
@@ -87,3 +87,28 @@ def wind_series(cfg: WindConfig, n: int, dt: float, airspeed: float,
     ):  # fmt: skip
         w[:, axis] += lfilter(b, a, white[:, axis])[warm:]
     return w
+
+
+def direction_from_deg(cfg: WindConfig) -> float:
+    """Direction the mean wind blows from [deg, clockwise from North, 0..360); 0 (a North wind)
+    for a calm mean."""
+    n, e = cfg.mean_n[0], cfg.mean_n[1]
+    if math.hypot(n, e) == 0.0:
+        return 0.0
+    return math.degrees(math.atan2(-e, -n)) % 360.0
+
+
+def with_overrides(cfg: WindConfig, speed: float | None = None, dir_from_deg: float | None = None,
+                   turbulence: str | None = None) -> WindConfig:  # fmt: skip
+    """``cfg`` with a new horizontal mean speed [m/s] and/or direction (blowing from, [deg]) and/or
+    turbulence level; ``None`` keeps the scenario's. The slow variation scales with the speed
+    (``variation / |mean|`` kept; unchanged when the scenario's mean is calm)."""
+    level = cfg.turbulence if turbulence is None else turbulence
+    if speed is None and dir_from_deg is None:
+        return replace(cfg, turbulence=level)
+    n, e, d = cfg.mean_n
+    old = math.hypot(n, e)
+    V = old if speed is None else speed
+    psi = math.radians(direction_from_deg(cfg) if dir_from_deg is None else dir_from_deg)
+    variation = cfg.variation * V / old if old > 0.0 else cfg.variation
+    return WindConfig((-V * math.cos(psi), -V * math.sin(psi), d), variation, cfg.period_s, level)
