@@ -70,7 +70,7 @@ def _row(case: Case, o: dict[str, Any]) -> str:
     for name in ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor"):
         m = methods.get(name)
         cells.append("-" if m is None else f"{m['rms_h_m']:.0f} / {m['max_h_m']:.0f}")
-    head = f"| {case.label} | {o['start_s'] / 60:.0f}+{o['duration_s'] / 60:.0f} min |"
+    head = f"| {case.label} | {o['start_s'] / 60:.0f}+{o['duration_s'] / 60:.0f} min | "
     return head + " | ".join(cells) + " |"
 
 
@@ -81,8 +81,9 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
         "# Results",
         "",
         f"Produced by `{command}`. Cells are horizontal error RMS / max [m] over each GNSS",
-        "outage, against the simulator's truth. The wind floor is the oracle that knows the true",
-        "air-relative velocity and holds the best constant wind (`vdm_estimator/evaluation/floor.py`).",
+        "outage, against the simulator's truth. The wind floor is the oracle that knows the",
+        "true air-relative velocity and holds the best constant wind",
+        "(`vdm_estimator/evaluation/floor.py`).",
         "",
     ]
     groups: dict[str, list[tuple[Case, dict[str, Any]]]] = {}
@@ -90,14 +91,69 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
         groups.setdefault(case.group, []).append((case, res))
     for group, items in groups.items():
         lines += [f"## {group}", ""]
-        lines.append("| case | outage | " + " | ".join(METHOD_LABELS[c] for c in cols) + " |")
+        labels = " | ".join(METHOD_LABELS[c] for c in cols)
+        lines.append(f"| case | outage | {labels} |")
         lines.append("|---|---|" + "---:|" * len(cols))
         for case, res in items:
             for o in res["outages"]:
                 lines.append(_row(case, o))
         lines.append("")
-        for case, res in items:
+        for case, _ in items:
             if case.notes:
                 lines.append(f"- {case.label}: {case.notes}")
         lines.append("")
     return "\n".join(lines)
+
+
+#: The paper-like flights (issue "Evaluation and reports" section 3).
+PAPER_CASES = (
+    Case("rtf14", "rtf14", notes="28 min, 5-min outages after 9 and 18 min (paper RTF_STIM14)"),
+    Case("rtf15", "rtf15", notes="16 min, 8-min outage after 6 min (paper RTF_STIM15)"),
+    Case("off13", "off13", notes="23 min, 2-min outage (paper OFF_STIM13)"),
+    Case("delta", "delta", config="concordes", notes="delta wing, 2-min outage"),
+)
+_S = "sensitivity (base: rtf15)"
+#: The sensitivity study, each a variation of ``rtf15``.
+SENSITIVITY_CASES = (
+    Case("coef error 30%", "rtf15", ("--coef-error", "0.3"), group=_S),
+    Case("coef error 100%", "rtf15", ("--coef-error", "1.0"), group=_S),
+    Case("wind 0", "rtf15", ("--wind-speed", "0", "--turbulence", "none"), group=_S),
+    Case("wind 5 light", "rtf15", ("--wind-speed", "5", "--turbulence", "light"), group=_S),
+    Case("wind 5 moderate", "rtf15", ("--wind-speed", "5", "--turbulence", "moderate"), group=_S),
+    Case("wind 10 light", "rtf15", ("--wind-speed", "10", "--turbulence", "light"), group=_S),
+    Case("wind 10 moderate", "rtf15", ("--wind-speed", "10", "--turbulence", "moderate"), group=_S),
+    Case("MEMS IMU", "rtf15", ("--imu", "mems"), group=_S),
+    Case("GNSS latency 300 ms", "rtf15", ("--gnss-latency-ms", "300:300"), group=_S),
+)
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    p = sub.add_parser("report", help="run the standard scenarios and write docs/results.md")
+    p.add_argument("--work", default="out/report", help="folder for flights, solutions, plots")
+    p.add_argument("--out", default="docs/results.md", help="markdown file to write")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=float, default=None, help="shorten every flight (s)")
+    p.add_argument("--only", nargs="*", default=None, help="case labels to run")
+    p.add_argument("--no-sensitivity", action="store_true", help="paper-like flights only")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    cases = list(PAPER_CASES) + ([] if args.no_sensitivity else list(SENSITIVITY_CASES))
+    if args.only:
+        cases = [c for c in cases if c.label in args.only]
+    work = Path(args.work)
+    results = []
+    for case in cases:
+        print(f"== {case.label}")
+        results.append((case, run_case(case, work, args.seed, args.duration)))
+    command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
+    text = results_markdown(results, command)
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(text + "\n")
+    (work / "results.json").write_text(
+        json.dumps([{"case": c.label, **r} for c, r in results], indent=2)
+    )
+    print(text)
+    print(f"wrote {args.out}")
+    return 0
