@@ -79,6 +79,7 @@ def run_navigation(
     omega_last: Arr | None = None
     tas_last: float | None = None
     t_wall0 = time.perf_counter()
+    now = 0
     for suffix, now, msg in messages:
         if suffix in GNSS and in_outage(msg.t_ns, outages):
             continue
@@ -99,13 +100,16 @@ def run_navigation(
             init = gii.initial_state_for_vdm()
             rm = build_vdm(cfg, init, u_last, omega_last, tas_last, vdm_sensors, reduce_after_s)
             rm.on_epoch = rec.on_epoch
-        if rm is not None:
+        if rm is not None and suffix in STREAMS:  # commands never complete an epoch alone
             t = time.perf_counter()
             n = rm.step(now)
             if n:
                 rec.step_t_ns.append(now)
                 rec.step_epochs.append(n)
                 rec.step_wall_s.append(time.perf_counter() - t)
+    if rm is not None:  # flush: let the timers of the last samples run out
+        wait = max(s.timer.wait_ns for s in rm.streams.values())
+        rm.step(now + wait)
     return _solution(rec, rm, time.perf_counter() - t_wall0)
 
 
