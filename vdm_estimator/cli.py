@@ -16,7 +16,10 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.codegen",
     "vdm_estimator.sim.cli",
     "vdm_estimator.importers",
+    "vdm_estimator.navigate",
     "vdm_estimator.evaluation.cli",
+    "vdm_estimator.bench",
+    "vdm_estimator.report_cmd",
     "vdm_estimator.giinav.bench",
 )
 

@@ -39,6 +39,20 @@ GNSS = (keys.GNSS_POS, keys.GNSS_VEL)
 N_PAD_X, N_PAD_DX = 64, 64
 #: GiiNav's solution is recorded after every n-th IMU sample
 GIINAV_RECORD_EVERY = 10
+#: Methods ``vdmnav navigate`` can run (``docs/solution-format.md``).
+ALL_METHODS = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning")
+DEFAULT_METHODS = ("vdm", "ins", "dead_reckoning")
+
+
+def parse_methods(text: str) -> tuple[str, ...]:
+    """``vdm,ins`` -> ("vdm", "ins"), each checked against :data:`ALL_METHODS`."""
+    names = tuple(m.strip() for m in text.split(",") if m.strip())
+    bad = [m for m in names if m not in ALL_METHODS]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(
+            f"--methods {text!r}: unknown {bad}; choose from {','.join(ALL_METHODS)}"
+        )
+    return names
 
 
 @dataclass
@@ -68,11 +82,12 @@ def run_navigation(
     outages: list[tuple[int, int]],
     reduce_after_s: float | None = None,
     vdm_sensors: tuple[str, ...] | None = None,
+    giinav_config: GiiNavConfig | None = None,
 ) -> dict[str, Any]:
-    """Run GiiNav and the VDM filter over ``(suffix, arrival_ns, msg)``; returns the solution
-    arrays (see ``docs/solution-format.md``)."""
+    """Run GiiNav and the VDM filter over ``(suffix, arrival_ns, msg)``; returns raw arrays
+    (``vdm_estimator.navigate_methods`` turns them into a solution file)."""
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
-    gii = GiiNav(GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
+    gii = GiiNav(giinav_config or GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
     rec = _Recorder()
     rm: ResourceManager | None = None
     u_last: Arr | None = None
@@ -193,24 +208,39 @@ def add_parser(subparsers: Any) -> None:
                    metavar="START:DURATION", help="GNSS outage [s after t0]; repeatable; "
                    "default: the flight's own outages")  # fmt: skip
     p.add_argument("--reduce-after", type=float, default=None, help="override reduce_after_s")
+    p.add_argument("--methods", type=parse_methods, default=DEFAULT_METHODS,
+                   help=f"comma-separated subset of {','.join(ALL_METHODS)} "
+                   f"(default {','.join(DEFAULT_METHODS)})")  # fmt: skip
+    p.add_argument(
+        "--imu",
+        choices=("stim318", "mems"),
+        default=None,
+        help="IMU class for the conventional filter (default: the flight's, else stim318)",
+    )
     p.add_argument("-o", "--output", type=Path, required=True, help="solution file (.npz)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``vdmnav navigate``."""
-    from shared.flightlog import read_flight
+    from shared.flightlog import FlightLogError, read_flight
+    from vdm_estimator.config import ConfigError
+    from vdm_estimator.navigate_methods import navigate_methods
 
-    cfg = load_platform_config(args.config)
-    flight = read_flight(args.flight)
+    try:
+        cfg = load_platform_config(args.config)
+        flight = read_flight(args.flight)
+    except (ConfigError, FlightLogError) as exc:
+        print(f"error: {exc}")
+        return 1
+    for problem in flight.errors[:5]:
+        print(f"warning: {problem}")
     info = flight.info
     spans = args.outage if args.outage is not None else list(info.outages)
-    outages = [(info.t0_ns + round(s * 1e9), info.t0_ns + round((s + d) * 1e9)) for s, d in spans]
-    sol = run_navigation(flight.messages(), cfg, outages, args.reduce_after)
-    sol["outages_ns"] = np.array(outages, np.int64).reshape(-1, 2)
-    sol["platform"] = np.array(cfg.name)
-    np.savez_compressed(args.output, **sol)
-    dur = info.duration_s
-    print(f"navigate: {len(sol['t_ns'])} VDM epochs, wall {float(sol['wall_s']):.1f} s "
-          f"({dur / max(float(sol['wall_s']), 1e-9):.0f}x real time) -> {args.output}")  # fmt: skip
+    sol = navigate_methods(flight, cfg, spans, args.methods, args.reduce_after, args.imu)
+    sol.meta["flight"] = str(args.flight)
+    sol.save(args.output)
+    walls = ", ".join(f"{m} {w:.1f} s" for m, w in sol.meta["wall_s"].items())
+    print(f"navigate: {', '.join(sol.methods)} over {info.duration_s:.0f} s of flight "
+          f"(wall: {walls}) -> {args.output}")  # fmt: skip
     return 0
