@@ -134,12 +134,18 @@ def identify(
     actuator_source: str = "commands",
     rel_limit: float = 0.5,
     use_prior: bool = True,
+    nuisance: bool = True,
+    sigma_floor: float = 0.2,
 ) -> Identification:
     """Identify the coefficients of ``cfg``'s platform kind and the wind from a flight.
 
     With ``use_prior`` the config's a-priori coefficients (value, sigma) act as a Gaussian
-    prior (placeholders of a config without coefficients never do)."""
+    prior (placeholders of a config without coefficients never do).  With ``nuisance`` the
+    terms the VDM lacks are fitted alongside (coefficients comparable with the airframe's
+    true derivatives); without, the coefficients are the VDM's best predictor on its own."""
     model = model_for(cfg.kind)
+    if not nuisance:
+        model = dataclasses.replace(model, nuisance={g: () for g in model.nuisance})
     if fi.u.ndim != 2 or fi.u.shape[1] != model.n_act:
         raise IdentificationError(
             f"{fi.label}: commands have shape {fi.u.shape}, platform kind {cfg.kind!r} "
@@ -156,5 +162,9 @@ def identify(
     reps = coefficient_reports(res, cfg, rel_limit)
     label = Path(fi.label).name
     return Identification(
-        res, reps, text_report(res, reps, label), coefficients_yaml(reps, cfg, label), win
+        res,
+        reps,
+        text_report(res, reps, label),
+        coefficients_yaml(reps, cfg, label, sigma_floor=sigma_floor),
+        win,
     )

@@ -42,6 +42,15 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         "--actuators", choices=("commands", "reference"), default="commands",
         help="actuator states from the commands via eq. (5) (default) or the log's reference",
     )  # fmt: skip
+    p.add_argument(
+        "--no-nuisance", action="store_true",
+        help="fit the VDM terms only (no offsets / cross terms the VDM lacks)",
+    )  # fmt: skip
+    p.add_argument("--no-prior", action="store_true", help="ignore the config's a-priori values")
+    p.add_argument(
+        "--sigma-floor", type=float, default=0.2,
+        help="written sigma >= this fraction of |value| (room for the filter to adapt; 0.2)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -55,6 +64,8 @@ def run(args: argparse.Namespace) -> int:
         res = identify(
             fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,
             wind_segment_s=args.wind_segment, actuator_source=args.actuators,
+            nuisance=not args.no_nuisance, use_prior=not args.no_prior,
+            sigma_floor=args.sigma_floor,
         )  # fmt: skip
     except IdentificationError as exc:
         print(f"vdmnav identify: error: {exc}", file=sys.stderr)

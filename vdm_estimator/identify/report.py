@@ -127,19 +127,29 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
 
 
 def coefficients_yaml(
-    reps: list[CoefReport], cfg: PlatformConfig, label: str, keep_prior_if_undetermined: bool = True
+    reps: list[CoefReport],
+    cfg: PlatformConfig,
+    label: str,
+    keep_prior_if_undetermined: bool = True,
+    sigma_floor: float = 0.2,
 ) -> str:
     """The ``coefficients:`` section in the platform config's format (value, sigma, unit,
     description, source).  Undetermined coefficients keep their a-priori value and sigma when
-    the config has one (so the section is a usable prior for navigation)."""
+    the config has one (so the section is a usable prior for navigation).
+
+    Written sigmas are at least ``sigma_floor * |value|``: the VDM is structurally simpler than
+    any airframe, so the navigation filter must keep room to adapt the coefficients to the
+    flight condition (a filter started from the tight statistical sigmas navigated a 5-minute
+    outage far worse, ``tests/identify/test_outage_navigation.py``)."""
     units = _prior_fields(cfg, "unit")
     descs = _prior_fields(cfg, "description")
     table: dict[str, dict[str, object]] = {}
     for r in reps:
         keep = keep_prior_if_undetermined and not r.determined and np.isfinite(r.prior)
         value, sigma = (r.prior, r.prior_sigma) if keep else (r.value, r.sigma)
+        sigma = max(sigma, sigma_floor * abs(value), 1e-9)
         src = (
-            f"a priori (not determined by {label}: rel. sigma {r.rel_sigma:.2f})"
+            f"a priori (not determined by {label}: sigma {r.sigma:.3g}, rel. {r.rel_sigma:.2f})"
             if keep
             else f"vdmnav identify {label}" + ("" if r.determined else " (NOT DETERMINED)")
         )
