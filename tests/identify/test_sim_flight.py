@@ -97,3 +97,12 @@ def test_flight_without_gnss_is_rejected(calm_flight: Path, tmp_path: Path) -> N
 
     with pytest.raises(IdentificationError, match="no GNSS"):
         load_flight(path)
+
+
+def test_giinav_source_without_reference(calm_flight: Path) -> None:
+    cfg = load_identification_config("tp2")
+    fi = load_flight(calm_flight, "giinav", cfg)
+    assert fi.nav_source == "giinav" and fi.wind_ref is None
+    res = identify(fi, cfg)
+    assert res.fit.wind[0][:2] == pytest.approx([4.0, -2.0], abs=0.3)
+    assert res.fit.groups["force"].explained > 0.99

@@ -46,6 +46,10 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         "--no-nuisance", action="store_true",
         help="fit the VDM terms only (no offsets / cross terms the VDM lacks)",
     )  # fmt: skip
+    p.add_argument(
+        "--nav-source", choices=("auto", "reference", "giinav"), default="auto",
+        help="velocity/attitude source: the log's reference, GiiNav INS/GNSS, or auto",
+    )  # fmt: skip
     p.add_argument("--no-prior", action="store_true", help="ignore the config's a-priori values")
     p.add_argument(
         "--sigma-floor", type=float, default=0.2,
@@ -60,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         cfg = load_identification_config(args.platform)
-        fi = load_flight(args.flight)
+        fi = load_flight(args.flight, args.nav_source, cfg)
         res = identify(
             fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,
             wind_segment_s=args.wind_segment, actuator_source=args.actuators,

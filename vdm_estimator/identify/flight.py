@@ -1,7 +1,7 @@
 """Flight log -> :class:`FlightInputs` (IMU, navigation source, commands, GNSS fix times).
 
 The navigation source is the log's reference trajectory (``REFERENCE_TRUTH``) when present;
-otherwise the conventional INS/GNSS solution (``NAV_GIINAV`` stream) when the log carries one.
+otherwise the conventional INS/GNSS solution computed by GiiNav over the log.
 Times are seconds after the flight's ``t0_ns`` (GPS time).
 """
 
@@ -14,6 +14,8 @@ import numpy as np
 
 from shared import keys
 from shared.flightlog import read_flight
+from vdm_estimator.config import PlatformConfig
+from vdm_estimator.identify.ins import giinav_track
 from vdm_estimator.identify.preprocess import FlightInputs, IdentificationError
 
 
@@ -21,8 +23,14 @@ def _sec(t_ns: np.ndarray, t0_ns: int) -> np.ndarray:
     return np.asarray((np.asarray(t_ns, dtype=np.int64) - t0_ns) * 1e-9, dtype=np.float64)
 
 
-def load_flight(path: str | Path) -> FlightInputs:
-    """Read the streams identification needs; clear error naming the file and what is missing."""
+def load_flight(
+    path: str | Path, nav_source: str = "auto", cfg: PlatformConfig | None = None
+) -> FlightInputs:
+    """Read the streams identification needs; clear error naming the file and what is missing.
+
+    ``nav_source``: ``reference`` (the log's reference trajectory), ``giinav`` (run the
+    conventional INS/GNSS filter over the log; needs ``cfg`` for the lever arms; the IMU
+    biases it estimates are removed from the IMU data), or ``auto`` (reference if present)."""
     try:
         log = read_flight(path)
     except (OSError, ValueError) as exc:
@@ -43,27 +51,36 @@ def load_flight(path: str | Path) -> FlightInputs:
     gnss_key = keys.GNSS_VEL if keys.GNSS_VEL in have else keys.GNSS_POS
     gnss_t = _sec(log.arrays(gnss_key)["t_ns"], t0)
     act_ref = wind_ref = None
-    if keys.REFERENCE_TRUTH in have and log.count(keys.REFERENCE_TRUTH) > 1:
+    has_ref = keys.REFERENCE_TRUTH in have and log.count(keys.REFERENCE_TRUTH) > 1
+    f_imu, w_imu = np.array(imu["f_b"], dtype=float), np.array(imu["omega_b"], dtype=float)
+    if nav_source == "reference" and not has_ref:
+        raise IdentificationError(f"{path}: no reference trajectory ({keys.REFERENCE_TRUTH})")
+    if nav_source == "giinav" or (nav_source == "auto" and not has_ref):
+        if cfg is None:
+            raise IdentificationError(f"{path}: the GiiNav source needs the platform config")
+        tr = giinav_track(log, cfg.r_bG, cfg.r_bI)
+        if tr.t_ns.size < 2:
+            raise IdentificationError(f"{path}: GiiNav did not align (no usable INS/GNSS solution)")
+        nav_t, v_n, q, source = _sec(tr.t_ns, t0), tr.v_n, tr.q_nb, "giinav"
+        t_imu = _sec(imu["t_ns"], t0)
+        for k in range(3):  # remove the estimated biases (interpolated onto the IMU times)
+            f_imu[:, k] -= np.interp(t_imu, nav_t, tr.bias_f[:, k])
+            w_imu[:, k] -= np.interp(t_imu, nav_t, tr.bias_w[:, k])
+    elif has_ref:
         ref = log.arrays(keys.REFERENCE_TRUTH)
         nav_t, v_n, q = _sec(ref["t_ns"], t0), ref["v_n"], ref["q_nb"]
         act_ref, wind_ref, source = np.asarray(ref["actuators"], float), ref["wind_n"], "reference"
-    elif keys.NAV_GIINAV in have and log.count(keys.NAV_GIINAV) > 1:
-        nav = log.arrays(keys.NAV_GIINAV)
-        nav_t, v_n, q, source = _sec(nav["t_ns"], t0), nav["v_n"], nav["q_nb"], "giinav"
     else:
-        raise IdentificationError(
-            f"{path}: no navigation solution: needs a reference ({keys.REFERENCE_TRUTH}) or an "
-            f"INS/GNSS solution ({keys.NAV_GIINAV}); run GiiNav over the flight first"
-        )
+        raise IdentificationError(f"{path}: unknown navigation source {nav_source!r}")
     truth = {}
     raw = log.info.extra.get("vdm_truth_coefficients")
     if raw:
         truth = {str(k): float(v) for k, v in json.loads(raw).items()}
     dt = np.asarray(imu["dt_s"], float)
     return FlightInputs(
-        t_imu=_sec(imu["t_ns"], t0), f_imu=np.asarray(imu["f_b"], float),
-        w_imu=np.asarray(imu["omega_b"], float), nav_t=nav_t, v_n=np.asarray(v_n, float),
-        q_nb=np.asarray(q, float), cmd_t=_sec(cc["t_ns"], t0), u=np.asarray(cc["u"], float),
+        t_imu=_sec(imu["t_ns"], t0), f_imu=f_imu, w_imu=w_imu, nav_t=nav_t,
+        v_n=np.asarray(v_n, float), q_nb=np.asarray(q, float), cmd_t=_sec(cc["t_ns"], t0),
+        u=np.asarray(cc["u"], float),
         gnss_t=gnss_t, imu_dt=float(np.median(dt)) if dt.size else 0.0, act_ref=act_ref,
         wind_ref=None if wind_ref is None else np.asarray(wind_ref, float), nav_source=source,
         truth=truth, label=str(path),
