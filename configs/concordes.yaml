@@ -27,9 +27,9 @@ atmosphere:
 actuators:
   - name: n
     command: throttle
-    tau: {value: 0.08, unit: s, min: 0.001, max: 5, description: "motor/propeller speed lag", source: "PARAMETERS.md: motor about 80 ms"}
-    gain: {value: 250.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed per unit throttle", source: "chosen: 15000 rpm at full throttle"}
-    offset: {value: 0.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed at zero throttle", source: "chosen"}
+    tau: {value: 0.03, unit: s, min: 0.001, max: 5, description: "motor/propeller speed lag", source: "static motor test of the simulated airframe (linearised at cruise)"}
+    gain: {value: 218.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed per unit throttle", source: "static motor test, linear fit around cruise"}
+    offset: {value: 36.0, unit: rev/s, min: -1000, max: 1000, description: "intercept of the linear throttle map (fit around cruise)", source: "static motor test, linear fit around cruise"}
     sigma: {value: 3.0, unit: rev/s/sqrt(s), min: 0, max: 1000, description: "process noise of the actuator state", source: "tuned"}
   - name: dL
     command: elevon_left

@@ -20,6 +20,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.evaluation.cli",
     "vdm_estimator.bench",
     "vdm_estimator.report_cmd",
+    "vdm_estimator.identify.cli",
     "vdm_estimator.giinav.bench",
 )
 
