@@ -8,7 +8,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from synth import make_flight  # noqa: E402
+from id_synth import make_flight  # noqa: E402
 
 from vdm_estimator.config import PlatformConfig, load_platform_config  # noqa: E402
 from vdm_estimator.identify.preprocess import FlightInputs  # noqa: E402

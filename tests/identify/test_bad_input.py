@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import config, flight
-from synth import make_flight
+from id_synth import make_flight
 
 from vdm_estimator.config import CONFIG_DIR
 from vdm_estimator.identify import IdentificationError, identify, load_identification_config
