@@ -99,7 +99,10 @@ class Service:
         self._proc_sum = 0.0
         self._proc_n = 0
         self._proc_max = 0.0
-        self._inbox: queue.Queue[tuple[str, bytes]] = queue.Queue(INBOX_SIZE)
+        size = int(config.get("inbox_size", INBOX_SIZE))
+        if size < 1:
+            raise ValueError(f"{self.name}: inbox_size must be >= 1, got {size}")
+        self._inbox: queue.Queue[tuple[str, bytes]] = queue.Queue(size)
         self._subs: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         self._status_key = keys.status_key(self.name, self.vehicle)
@@ -132,7 +135,11 @@ class Service:
 
     # ---- inbox -----------------------------------------------------------------------------
     def subscribe(self, suffix: str) -> None:
-        """Subscribe to ``vdmnav/<vehicle>/<suffix>`` (wildcards allowed) into the inbox."""
+        """Subscribe to ``vdmnav/<vehicle>/<suffix>`` (wildcards allowed) into the inbox.
+
+        A sample that finds the inbox full is dropped and counted. (Blocking the callback
+        instead, for end-to-end flow control, deadlocks: measured here, a session whose
+        delivery thread waits also blocks its own puts through the router.)"""
         inbox = self._inbox
         counters = self.counters
 
@@ -255,6 +262,9 @@ def add_service_args(parser: argparse.ArgumentParser) -> None:
     add_zenoh_args(parser)
     parser.add_argument("--vehicle", default=None, help="vehicle id (default uav1)")
     parser.add_argument("--log-level", default="INFO", help="python logging level")
+    parser.add_argument(
+        "--inbox-size", dest="inbox_size", type=int, help="inbox capacity (default 100000)"
+    )
 
 
 def config_from_args(name: str, args: argparse.Namespace) -> ServiceConfig:

@@ -19,7 +19,13 @@ import numpy as np
 import zenoh
 
 sys.path.insert(0, str(Path(__file__).parent))
-from svc_helpers import free_port, matching, spawn_service, stop_service, wait_for  # noqa: E402
+from svc_helpers import (  # noqa: E402
+    free_port,
+    matching,
+    spawn_service,
+    stop_service,
+    wait_for,
+)
 from synth import flight  # noqa: E402
 from test_svc_time_sync import pairs, true_gps  # noqa: E402
 
@@ -27,7 +33,6 @@ from services.time_sync.rls import NS, ClockModel  # noqa: E402
 from shared import keys  # noqa: E402
 from shared.flightlog import FlightInfo, FlightLogWriter  # noqa: E402
 from shared.messages import ControlCommandRaw, TimeSync, encode  # noqa: E402
-from shared.service import alive_key  # noqa: E402
 from shared.zenoh_session import ZenohSettings  # noqa: E402
 
 
@@ -127,7 +132,6 @@ def main() -> None:
     router = zenoh.open(ZenohSettings(mode="router", listen=(ep,), connect=()).to_config())
     session = zenoh.open(ZenohSettings(connect=(ep,)).to_config())
     try:
-        _ = alive_key
         clock()
         latency(session, ep)
         with tempfile.TemporaryDirectory() as d:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -125,3 +126,38 @@ def test_service_status_liveliness_and_rejects(
             t.join(5)
     assert not t.is_alive()
     assert handled and all(k == keys.key(keys.GNSS_POS) for k in handled)
+
+
+def test_full_inbox_drops_and_counts(
+    session: zenoh.Session, client_settings: ZenohSettings
+) -> None:
+    """A slow consumer (1 ms per sample, inbox of 10) behind a BLOCK publisher of 400 samples."""
+    config = ServiceConfig(
+        name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
+    )
+    n = 400
+    svc_session = zenoh.open(client_settings.to_config())
+    with svc_session, Service(svc_session, config) as svc:
+        svc.subscribe(keys.IMU)
+        handled: list[int] = []
+
+        def handle(_key: str, _payload: bytes) -> None:
+            time.sleep(0.001)
+            handled.append(1)
+
+        t = threading.Thread(target=svc.run_forever, args=(handle,))
+        t.start()
+        try:
+            pub = session.declare_publisher(
+                keys.key(keys.IMU), congestion_control=zenoh.CongestionControl.BLOCK
+            )
+            assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
+            for i in range(n):
+                pub.put(
+                    encode(GnssPos(t_ns=i, source="t", lla=(0.1, 0.2, 3.0), sigma_ned=(1, 1, 1)))
+                )
+            wait_for(lambda: len(handled) + svc.counters["dropped"] >= n, 20)
+        finally:
+            config.stop.set()
+            t.join(5)
+    assert svc.counters["dropped"] > 0 and len(handled) + svc.counters["dropped"] == n
