@@ -21,6 +21,12 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.bench",
     "vdm_estimator.report_cmd",
     "vdm_estimator.identify.cli",
+    "services.router",
+    "services.ingest",
+    "services.time_sync",
+    "services.gcs_bridge",
+    "services.recorder",
+    "services.outage",
     "vdm_estimator.giinav.bench",
 )
 

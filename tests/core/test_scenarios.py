@@ -193,12 +193,17 @@ def test_navigate_cli_writes_solution(flight: SyntheticFlight, tmp_path: Path) -
     out = tmp_path / "sol.npz"
     args = p.parse_args(["navigate", str(path), "--config", "tp2", "-o", str(out)])
     assert args.func(args) == 0
-    # Then the solution file holds the VDM and GiiNav solutions and the outage
-    sol = np.load(out)
-    assert sol["t_ns"].size > 1000 and sol["state"].shape[1] >= 47
-    assert set(sol["n_state"].tolist()) == {47}
-    assert sol["outages_ns"].tolist() == [[t0 + 60 * S, t0 + 70 * S]]
-    assert sol["giinav_lla"].shape[0] > 100 and np.all(np.isfinite(sol["lla"]))
+    # Then the solution file holds the VDM, coasting and dead-reckoning solutions and the outage
+    from vdm_estimator.solution import load_solution
+
+    sol = load_solution(out)
+    assert set(sol.methods) == {"vdm", "ins", "dead_reckoning"}
+    vdm = sol.methods["vdm"]
+    assert vdm["t_ns"].size > 1000 and np.all(np.isfinite(vdm["lla"]))
+    assert set(vdm["n_state"].tolist()) == {47}
+    assert vdm["coef"].shape[1] == 21 and np.all(np.isfinite(vdm["wind_n"]))
+    assert sol.meta["outages"] == [[60.0, 10.0]]
+    assert sol.methods["ins"]["lla"].shape[0] > 100
 
 
 def test_reduce_on_command(flight: SyntheticFlight) -> None:
