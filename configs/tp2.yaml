@@ -129,7 +129,7 @@ filter:
   process_noise:
     force: {value: 0.3, unit: m/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the specific force (body)", source: "tuned"}
     moment: {value: 0.5, unit: rad/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the angular acceleration (body)", source: "tuned"}
-    wind: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "wind random walk", source: "tuned"}
+    wind: {value: 0.3, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind random walk (the vertical wind is Gauss-Markov, wind_model)", source: "tuned on rtf15 (moderate Dryden turbulence): 0.05 cannot follow the gusts and the filter rejects its GNSS; docs/estimator.md"}
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}

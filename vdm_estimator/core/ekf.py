@@ -57,6 +57,12 @@ class EKF:
         self._dx = np.zeros(n_dx)
         self._x_new = np.zeros(n_x)
         self._q0 = -1 if platform.quat is None else int(platform.quat.start)
+        self._x_good = self.x.copy()
+        self._P_good = self.P.copy()
+        if not hasattr(self, "coasting"):
+            self.coasting = False  # set by the resource manager: no aiding accepted recently
+        if not hasattr(self, "n_resets"):
+            self.n_resets = 0  # non-finite state: restored from the last good prior (counted)
 
     def _normalise_quat(self, x: Arr) -> None:
         if self._q0 >= 0:
@@ -77,9 +83,22 @@ class EKF:
         rk4_stage(x, k[2], dt, xt)
         pl.f(xt, u, k[3])
         rk4_combine(x, k, dt, self._q0)
-        if not np.isfinite(x[0]):
-            raise FloatingPointError("EKF.predict: non-finite state")
-        covariance_predict(self.P, self._F, self._G, pl.qc, dt)
+        qc = getattr(pl, "qc_coast", pl.qc) if self.coasting else pl.qc
+        covariance_predict(self.P, self._F, self._G, qc, dt)
+        self._guard()
+
+    def _guard(self) -> None:
+        """Numerical guard: a non-finite state or covariance diagonal is replaced by the last
+        finite one (its covariance diagonal doubled, as it is older than this epoch); counted in
+        ``n_resets``. Never raises."""
+        if np.isfinite(self.x).all() and np.isfinite(np.diag(self.P)).all():
+            self._x_good[:] = self.x
+            self._P_good[:] = self.P
+            return
+        self.n_resets += 1
+        self.x[:] = self._x_good
+        self.P[:] = self._P_good
+        self.P[np.diag_indices_from(self.P)] *= 2.0
 
     def update(
         self, sensor: SensorModel, z: Arr, R: Arr, u: Arr, y: Arr, H: Arr, force: bool = False
@@ -96,4 +115,15 @@ class EKF:
         self.platform.retract(self.x, self._dx, self._x_new)
         self.x, self._x_new = self._x_new, self.x
         self._normalise_quat(self.x)
+        self._guard()
         return UpdateResult(True, nis)
+
+    def inflate_for(self, idx: Arr, y: Arr) -> None:
+        """Recovery (``docs/estimator.md``): decorrelate the error-state elements ``idx`` from
+        the rest and add ``max |y|^2`` to their variances, so that the next forced update of the
+        sensor observing them moves them (close) to its measurement; ``y`` is its innovation."""
+        ii = np.asarray(idx, dtype=np.int64)
+        keep = np.diag(self.P)[ii].copy()
+        self.P[ii, :] = 0.0
+        self.P[:, ii] = 0.0
+        self.P[ii, ii] = keep + float(np.max(np.abs(y))) ** 2

@@ -54,6 +54,18 @@ class StreamSpec:
     wait_s: float
 
 
+@dataclass(frozen=True)
+class Recovery:
+    """Gate-rejection recovery (``docs/estimator.md``): once a stream in ``blocks`` has had every
+    sample rejected for ``after_s`` [s], its error-state blocks ``blocks[name]`` are decorrelated
+    and inflated to the innovation (:meth:`EKF.inflate_for`) and the sample is fused with the
+    gate off (counted ``recovered``)."""
+
+    after_s: float
+    blocks: dict[str, tuple[str, ...]]
+    coast_after_s: float = -1.0  # no sample of these streams accepted this long: EKF coasting
+
+
 @dataclass
 class _Stream:
     sensor: SensorModel
@@ -61,6 +73,8 @@ class _Stream:
     buffer: RingBuffer[Sample]
     y: Arr = field(default_factory=lambda: np.zeros(0))
     H: Arr = field(default_factory=lambda: np.zeros((0, 0)))
+    rejected_since: int | None = None  # stamp of the first of the current run of rejections
+    recover_idx: Arr = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 class ResourceManager:
@@ -78,6 +92,8 @@ class ResourceManager:
         Initial epoch time, filter period, retention of saved states, buffer capacity.
     u0
         Command used until the first command sample.
+    recovery
+        Gate-rejection recovery policy (None: never).
     """
 
     def __init__(
@@ -90,6 +106,7 @@ class ResourceManager:
         retention_s: float,
         capacity: int,
         u0: Arr,
+        recovery: Recovery | None = None,
     ) -> None:
         if period_s <= 0 or retention_s < period_s:
             raise ValueError(
@@ -103,6 +120,10 @@ class ResourceManager:
         self._half = self.period_ns // 2
         self.k = 0
         self.u0 = np.array(u0, dtype=np.float64)
+        self.recovery = recovery
+        self._recover_ns = -1 if recovery is None else round(recovery.after_s * 1e9)
+        self._coast_ns = -1 if recovery is None else round(recovery.coast_after_s * 1e9)
+        self._last_aid_ns = self.t0_ns
         self.lock = threading.RLock()
         self.history = StateHistory(
             self.retention_ns // self.period_ns + 2, ekf.platform.n_x, ekf.platform.n_dx
@@ -131,6 +152,15 @@ class ResourceManager:
             s.sensor.bind(platform)
             s.y = np.zeros(s.sensor.dim)
             s.H = np.zeros((s.sensor.dim, platform.n_dx))
+            s.recover_idx = self._recovery_indices(s.sensor.name, platform)
+
+    def _recovery_indices(self, name: str, platform: PlatformModel) -> Arr:
+        rec = self.recovery
+        layout = getattr(platform, "layout", None)
+        if rec is None or name not in rec.blocks or layout is None:
+            return np.zeros(0, dtype=np.int64)
+        idx = [np.arange(layout.sdx(b).start, layout.sdx(b).stop) for b in rec.blocks[name]]
+        return np.concatenate(idx).astype(np.int64)
 
     # ----------------------------------------------------------------- time helpers
     @property
@@ -231,10 +261,15 @@ class ResourceManager:
 
     def _epoch(self, j: int, replay: bool) -> None:
         ekf = self.ekf
+        t_prev = self.t0_ns + (j - 1) * self.period_ns
+        ekf.coasting = 0 <= self._coast_ns < t_prev - self._last_aid_ns
         ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
         self.k = j
         self.history.save(j, ekf.x, ekf.P)
         self._fuse(j)
+        track = getattr(ekf.platform, "track_wind_mean", None)
+        if track is not None and not ekf.coasting:
+            track(ekf.x, self.dt)
         if self.on_epoch is not None:
             self.on_epoch(j, self, replay)
 
@@ -242,12 +277,30 @@ class ResourceManager:
         lo = self.t0_ns + j * self.period_ns - self._half
         u = self._command(self.t0_ns + j * self.period_ns)
         for s in self.streams.values():
-            for _, smp in s.buffer.between(lo, lo + self.period_ns):
+            for t, smp in s.buffer.between(lo, lo + self.period_ns):
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
+                recovered = False
+                if r.accepted:
+                    s.rejected_since = None
+                    if len(s.recover_idx):
+                        self._last_aid_ns = max(self._last_aid_ns, t)
+                elif s.rejected_since is None:
+                    s.rejected_since = t
+                elif (
+                    self._recover_ns >= 0
+                    and len(s.recover_idx)
+                    and (t - s.rejected_since >= self._recover_ns)
+                ):
+                    self.ekf.inflate_for(s.recover_idx, s.y)
+                    r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H, force=True)
+                    recovered = r.accepted
+                    if r.accepted:
+                        s.rejected_since = None
                 if not smp.fused:
                     smp.fused = True
                     if r.accepted:
                         s.timer.stats.accepted += 1
+                        s.timer.stats.recovered += int(recovered)
                     else:
                         s.timer.stats.rejected += 1
 

@@ -23,6 +23,7 @@ class TimerStats:
     missed: int = 0  # the filter stopped waiting for a due sample
     accepted: int = 0  # passed the innovation gate
     rejected: int = 0  # failed the innovation gate
+    recovered: int = 0  # force-fused by the rejection-recovery policy (counted in accepted too)
 
 
 @dataclass

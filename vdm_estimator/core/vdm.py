@@ -10,7 +10,13 @@ import numpy as np
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.initialise import ConventionalState, initial_state
-from vdm_estimator.core.manager import Converter, ResourceManager, StreamSpec, SwitchFactory
+from vdm_estimator.core.manager import (
+    Converter,
+    Recovery,
+    ResourceManager,
+    StreamSpec,
+    SwitchFactory,
+)
 from vdm_estimator.core.model import Arr, PlatformModel
 from vdm_estimator.layout import load_model
 from vdm_estimator.platforms import load_platform
@@ -57,6 +63,16 @@ def build_vdm(
     x0, P0 = initial_state(full, nav, u0, omega_b, tas)
     f = cfg.filter
     sens = build_sensors(cfg, sensors)
+    after_s = full.tuning.recovery.after_s
+    recovery = (
+        Recovery(
+            after_s,
+            {"gnss_pos": ("pos",), "gnss_vel": ("vel",)},
+            full.tuning.wind.coast_after_s,
+        )
+        if after_s > 0
+        else None
+    )
     rm = ResourceManager(
         EKF(full, x0, P0),
         [(s, s.spec) for s in sens],
@@ -66,6 +82,7 @@ def build_vdm(
         retention_s=f.retention_s,
         capacity=f.buffer_capacity,
         u0=u0,
+        recovery=recovery,
     )
     after = f.reduce_after_s if reduce_after_s is None else reduce_after_s
     if after >= 0:

@@ -15,6 +15,7 @@ from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.model import Arr
 from vdm_estimator.layout import Model, load_model
 from vdm_estimator.platforms.fastmath import retract_inplace
+from vdm_estimator.platforms.tuning import Tuning, load_tuning
 
 GenFn = Callable[[Arr, Arr, Arr, Arr], None]
 
@@ -45,7 +46,12 @@ class VdmPlatform:
         self.n_x, self.n_dx = model.layout.n_x, model.layout.n_dx
         self.n_w, self.n_u = model.n_w, len(model.u_names)
         self.p = cfg.param_vector(model.p_names, overrides)
+        self.tuning: Tuning = load_tuning(str(cfg.path))
         self.qc = self._qc()
+        #: Qc while coasting (no GNSS aiding): horizontal wind random walk ``coast_sigma``
+        self.qc_coast = self.qc.copy()
+        w0 = model.noise_blocks["wind"][0]
+        self.qc_coast[w0 : w0 + 2] = self.tuning.wind.coast_sigma**2
         self.quat: slice | None = model.layout.sx("quat")
         self._f, self._F, self._G = model.f, model.F, model.G
         self._add = np.array(
@@ -70,6 +76,17 @@ class VdmPlatform:
         self._dpos0 = self.layout.sdx("pos").start
         self._q0 = self.layout.sx("quat").start
         self._att0 = self.layout.sdx("att").start
+        wm = self.tuning.wind
+        # vertical wind as first-order Gauss-Markov (hand-coded on top of the generated f, F)
+        self._gm = -1.0 / wm.vertical_tau_s if wm.vertical_tau_s > 0 else 0.0
+        self._gm_h = -1.0 / wm.horizontal_tau_s if wm.horizontal_tau_s > 0 else 0.0
+        self._w_x = self.layout.sx("wind").start
+        self._w_dx = self.layout.sdx("wind").start
+        self._wd_x = self._w_x + 2
+        self._wd_dx = self._w_dx + 2
+        #: tracked mean horizontal wind (N, E) [m/s] the Gauss-Markov gust decays to (NaN: unset)
+        self.wind_mean = np.full(2, np.nan)
+        self._mean_age = 0.0
 
     @classmethod
     def load(cls, cfg: PlatformConfig, reduced: bool = False) -> VdmPlatform:
@@ -87,7 +104,7 @@ class VdmPlatform:
             "force": np.full(3, pn.force),
             "ang_acc": np.full(3, pn.moment),
             "act": np.array([a.sigma for a in self.cfg.actuators]),
-            "wind": np.full(3, pn.wind),
+            "wind": np.array([*([self._horizontal_wind_sigma()] * 2), self._vertical_wind_sigma()]),
             "bias_f": np.full(3, pn.bias_f),
             "bias_w": np.full(3, pn.bias_w),
         }
@@ -103,14 +120,46 @@ class VdmPlatform:
             qc[start : start + size] = sigmas[block] ** 2
         return qc
 
+    def _horizontal_wind_sigma(self) -> float:
+        wm = self.tuning.wind
+        if wm.horizontal_tau_s > 0:
+            return float(np.sqrt(wm.horizontal_psd))
+        return self.cfg.filter.process_noise.wind
+
+    def track_wind_mean(self, x: Arr, dt: float) -> None:
+        """Low-pass the horizontal wind estimate of ``x`` into :attr:`wind_mean` over ``dt`` [s]."""
+        w = x[self._w_x : self._w_x + 2]
+        if not np.isfinite(self.wind_mean).all():
+            self.wind_mean[:] = w
+            self._mean_age = 0.0
+            return
+        # growing-window average until the window reaches mean_tau_s, then exponential
+        self._mean_age = min(self._mean_age + dt, self.tuning.wind.mean_tau_s)
+        self.wind_mean += (dt / self._mean_age) * (w - self.wind_mean)
+
+    def _vertical_wind_sigma(self) -> float:
+        wm = self.tuning.wind
+        if wm.vertical_tau_s > 0:
+            return float(np.sqrt(wm.vertical_psd))
+        return self.cfg.filter.process_noise.wind
+
     # ------------------------------------------------------------------ dynamics
     def f(self, x: Arr, u: Arr, out: Arr) -> None:
-        """x_dot (n_x,), VDMNav eq. (1)-(6)."""
+        """x_dot (n_x,), VDMNav eq. (1)-(6); plus ``w_D_dot = -w_D / tau`` (Gauss-Markov)."""
         self._f(x, u, self.p, out)
+        out[self._wd_x] += self._gm * x[self._wd_x]
+        if self._gm_h != 0.0 and np.isfinite(self.wind_mean[0]):
+            i = self._w_x
+            out[i] += self._gm_h * (x[i] - self.wind_mean[0])
+            out[i + 1] += self._gm_h * (x[i + 1] - self.wind_mean[1])
 
     def F(self, x: Arr, u: Arr, out: Arr) -> None:
-        """Error-state Jacobian (n_dx, n_dx)."""
+        """Error-state Jacobian (n_dx, n_dx), with the Gauss-Markov ``-1/tau`` of ``w_D``."""
         self._F(x, u, self.p, out)
+        out[self._wd_dx, self._wd_dx] += self._gm
+        if np.isfinite(self.wind_mean[0]):
+            out[self._w_dx, self._w_dx] += self._gm_h
+            out[self._w_dx + 1, self._w_dx + 1] += self._gm_h
 
     def G(self, x: Arr, u: Arr, out: Arr) -> None:
         """Noise-input Jacobian (n_dx, n_w)."""

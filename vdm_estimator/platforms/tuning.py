@@ -1,0 +1,108 @@
+"""Estimator tuning keys beyond :class:`~vdm_estimator.config.FilterConfig` (``docs/estimator.md``).
+
+The typed loader (``vdm_estimator/config.py``, not owned by the estimator) ignores keys it does
+not know, so these optional keys live in the platform YAML's ``filter:`` section and are read
+here, with the same ``{value, unit, description}`` leaf convention and the defaults below when a
+key is absent:
+
+- ``filter.wind_model.vertical_sigma`` [m/s], ``filter.wind_model.vertical_tau_s`` [s]: the
+  vertical wind is a first-order Gauss-Markov process about zero (stationary 1-sigma and time
+  constant of the vertical turbulence); ``vertical_tau_s <= 0`` keeps the random walk of
+  ``filter.process_noise.wind``.
+- ``filter.wind_model.horizontal_sigma`` [m/s], ``horizontal_tau_s`` [s], ``mean_tau_s`` [s]:
+  the horizontal wind is Gauss-Markov (gust sigma, gust time constant) about a mean wind that
+  the platform tracks outside the state as a first-order low-pass (``mean_tau_s``) of the wind
+  estimate while GNSS aids the filter, frozen while coasting; ``horizontal_tau_s <= 0`` keeps the
+  random walk of ``filter.process_noise.wind``.
+- ``filter.wind_model.coast_sigma`` [m/s/sqrt(s)], ``coast_after_s`` [s]: horizontal wind random
+  walk used instead of ``filter.process_noise.wind`` once no GNSS sample has been accepted for
+  ``coast_after_s`` (without an absolute velocity the gusts cannot be told from model error, so
+  only the slow mean wind is let move).
+- ``filter.recovery.*``: the sensor-rejection recovery policy (:class:`RecoveryPolicy`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+@dataclass(frozen=True)
+class WindModel:
+    """Vertical wind Gauss-Markov: stationary sigma [m/s], time constant [s] (<= 0: random walk)."""
+
+    vertical_sigma: float = 1.0
+    vertical_tau_s: float = 2.0
+    horizontal_sigma: float = 1.5
+    horizontal_tau_s: float = 8.0
+    mean_tau_s: float = 60.0  # low-pass time constant of the tracked mean wind [s]
+    coast_sigma: float = 0.05  # horizontal wind random walk without GNSS aiding [m/s/sqrt(s)]
+    coast_after_s: float = 1.0  # aiding lost this long -> coast_sigma [s]
+
+    @property
+    def horizontal_psd(self) -> float:
+        """White-noise PSD of the horizontal Gauss-Markov drive [(m/s)^2/s]."""
+        return 2.0 * self.horizontal_sigma**2 / self.horizontal_tau_s
+
+    @property
+    def vertical_psd(self) -> float:
+        """White-noise PSD of the Gauss-Markov drive, ``2 sigma^2 / tau`` [(m/s)^2/s]."""
+        return 2.0 * self.vertical_sigma**2 / self.vertical_tau_s
+
+
+@dataclass(frozen=True)
+class RecoveryPolicy:
+    """After ``after_s`` [s] of consecutive gate rejections of a GNSS stream, its observed
+    block (position for ``gnss_pos``, velocity for ``gnss_vel``) is decorrelated and inflated to
+    the innovation and the sample fused with the gate off; ``after_s <= 0`` disables it."""
+
+    after_s: float = 5.0
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """All optional estimator tuning of one platform configuration."""
+
+    wind: WindModel = WindModel()
+    recovery: RecoveryPolicy = RecoveryPolicy()
+
+
+def _leaf(node: dict[str, Any], key: str, default: float, where: str) -> float:
+    if key not in node:
+        return default
+    leaf = node[key]
+    v = leaf.get("value") if isinstance(leaf, dict) else None
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise ValueError(f"{where}.{key}: expected a mapping with a finite numeric 'value'")
+    return float(v)
+
+
+@lru_cache(maxsize=16)
+def load_tuning(path: str) -> Tuning:
+    """Optional tuning keys of the platform YAML at ``path`` (defaults where absent)."""
+    p = Path(path)
+    if not p.is_file():
+        return Tuning()
+    doc = yaml.safe_load(p.read_text()) or {}
+    filt = doc.get("filter") or {}
+    wm = filt.get("wind_model") or {}
+    rc = filt.get("recovery") or {}
+    d_w, d_r = WindModel(), RecoveryPolicy()
+    wind = WindModel(
+        _leaf(wm, "vertical_sigma", d_w.vertical_sigma, f"{path}: filter.wind_model"),
+        _leaf(wm, "vertical_tau_s", d_w.vertical_tau_s, f"{path}: filter.wind_model"),
+        _leaf(wm, "horizontal_sigma", d_w.horizontal_sigma, f"{path}: filter.wind_model"),
+        _leaf(wm, "horizontal_tau_s", d_w.horizontal_tau_s, f"{path}: filter.wind_model"),
+        _leaf(wm, "mean_tau_s", d_w.mean_tau_s, f"{path}: filter.wind_model"),
+        _leaf(wm, "coast_sigma", d_w.coast_sigma, f"{path}: filter.wind_model"),
+        _leaf(wm, "coast_after_s", d_w.coast_after_s, f"{path}: filter.wind_model"),
+    )
+    rec = RecoveryPolicy(_leaf(rc, "after_s", d_r.after_s, f"{path}: filter.recovery"))
+    if wind.vertical_sigma < 0:
+        raise ValueError(f"{path}: filter.wind_model.vertical_sigma must be >= 0")
+    return Tuning(wind, rec)
