@@ -21,11 +21,12 @@ TIME_MODEL = "time/model"  # the time-sync service's current bias / scale estima
 NAV_GIINAV = "nav/giinav"
 NAV_VDM = "nav/vdm"
 REFERENCE_TRUTH = "reference/truth"
-REFERENCE_GNSS_POS = "reference/gnss/pos"  # GNSS published as reference during outages
+REFERENCE_GNSS_POS = "reference/gnss/pos"  # every GNSS sample, outage or not (ingest)
 REFERENCE_GNSS_VEL = "reference/gnss/vel"
 CMD_GNSS_OUTAGE = "cmd/gnss_outage"
 CMD_REDUCE_STATE = "cmd/reduce_state"
 STATUS = "status"  # status/<service>
+ALIVE = "alive"  # alive/<service>: liveliness tokens
 
 ALL_SENSOR_SUFFIXES = (IMU, GNSS_POS, GNSS_VEL, BARO, AIRSPEED, RPM, CC_RAW, TIME_SYNC)
 
