@@ -14,6 +14,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from vdm_estimator.evaluation.report import METHOD_LABELS
 
 
@@ -24,9 +26,9 @@ class Case:
     label: str
     scenario: str
     sim_args: tuple[str, ...] = ()
-    nav_args: tuple[str, ...] = ()
+    nav_args: tuple[str, ...] = ("--methods", "vdm,vdm_full,vdm_airspeed,ins,dead_reckoning")
     config: str = "tp2"
-    group: str = "paper-like flights"
+    group: str = "paper-like flights"  # PAPER_GROUP
     notes: str = ""
     tags: dict[str, str] = field(default_factory=dict)
 
@@ -74,6 +76,65 @@ def _row(case: Case, o: dict[str, Any]) -> str:
     return head + " | ".join(cells) + " |"
 
 
+def _rms(o: dict[str, Any], name: str) -> float | None:
+    m = o["methods"].get(name)
+    return None if m is None else float(m["rms_h_m"])
+
+
+def _verdict(ok: bool, miss: str = "missed") -> str:
+    return "met" if ok else miss
+
+
+def _outage_targets(tag: str, o: dict[str, Any]) -> list[str]:
+    vdm, ins, dr = _rms(o, "vdm"), _rms(o, "ins"), _rms(o, "dead_reckoning")
+    air, full = _rms(o, "vdm_airspeed"), _rms(o, "vdm_full")
+    rows: list[str] = []
+    if vdm is None:
+        return rows
+    if dr is not None:
+        v = _verdict(vdm <= dr, f"missed by {vdm / dr:.2f}x")
+        rows.append(f"- {tag}: VDM {vdm:.0f} m vs dead reckoning {dr:.0f} m: {v}")
+        if air is not None:
+            v = _verdict(air < dr, f"missed by {air / dr:.2f}x")
+            rows.append(f"- {tag}: VDM + airspeed {air:.0f} m vs dead reckoning {dr:.0f} m: {v}")
+    if ins is not None and o["duration_s"] >= 290:
+        need = 5.0 if o["duration_s"] >= 470 else 3.0
+        v = _verdict(ins / vdm >= need)
+        rows.append(f"- {tag}: coasting / VDM = {ins / vdm:.1f} (target >= {need:.0f}): {v}")
+    if full is not None and abs(full - vdm) > 1e-9:
+        v = _verdict(vdm <= 1.1 * full)
+        rows.append(
+            f"- {tag}: reduced {vdm:.0f} m vs full {full:.0f} m ({vdm / full - 1:+.0%}, "
+            f"target within 10 %): {v}"
+        )
+    return rows
+
+
+def target_lines(results: list[tuple[Case, dict[str, Any]]]) -> list[str]:
+    """The issue's accuracy targets on the paper-like flights: met, or missed by how much."""
+    rows: list[str] = []
+    vdm_all: list[float] = []
+    floor_all: list[float] = []
+    for case, res in results:
+        if case.group != PAPER_GROUP:
+            continue
+        for o in res["outages"]:
+            tag = f"{case.label} {o['start_s'] / 60:.0f}+{o['duration_s'] / 60:.0f} min"
+            rows += _outage_targets(tag, o)
+            vdm, floor = _rms(o, "vdm"), _rms(o, "wind_floor")
+            if vdm is not None and floor is not None:
+                vdm_all.append(vdm)
+                floor_all.append(floor)
+    if vdm_all:
+        mv, mf = float(np.mean(vdm_all)), float(np.mean(floor_all))
+        v = _verdict(mv <= 2.5 * mf)
+        rows.append(
+            f"- mean VDM RMS {mv:.0f} m / mean wind floor {mf:.0f} m = {mv / mf:.1f} "
+            f"(target <= 2.5): {v}"
+        )
+    return rows
+
+
 def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -> str:
     """The ``docs/results.md`` text: one table per group, cells ``RMS / max`` horizontal [m]."""
     cols = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor")
@@ -89,6 +150,9 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
     groups: dict[str, list[tuple[Case, dict[str, Any]]]] = {}
     for case, res in results:
         groups.setdefault(case.group, []).append((case, res))
+    targets = target_lines(results)
+    if targets:
+        lines += ["## Targets (issue: Evaluation and reports, section 4)", "", *targets, ""]
     for group, items in groups.items():
         lines += [f"## {group}", ""]
         labels = " | ".join(METHOD_LABELS[c] for c in cols)
@@ -105,6 +169,7 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
     return "\n".join(lines)
 
 
+PAPER_GROUP = "paper-like flights"
 #: The paper-like flights (issue "Evaluation and reports" section 3).
 PAPER_CASES = (
     Case("rtf14", "rtf14", notes="28 min, 5-min outages after 9 and 18 min (paper RTF_STIM14)"),
@@ -113,17 +178,32 @@ PAPER_CASES = (
     Case("delta", "delta", config="concordes", notes="delta wing, 2-min outage"),
 )
 _S = "sensitivity (base: rtf15)"
+_FAST = ("--methods", "vdm,ins,dead_reckoning")
 #: The sensitivity study, each a variation of ``rtf15``.
 SENSITIVITY_CASES = (
-    Case("coef error 30%", "rtf15", ("--coef-error", "0.3"), group=_S),
-    Case("coef error 100%", "rtf15", ("--coef-error", "1.0"), group=_S),
-    Case("wind 0", "rtf15", ("--wind-speed", "0", "--turbulence", "none"), group=_S),
-    Case("wind 5 light", "rtf15", ("--wind-speed", "5", "--turbulence", "light"), group=_S),
-    Case("wind 5 moderate", "rtf15", ("--wind-speed", "5", "--turbulence", "moderate"), group=_S),
-    Case("wind 10 light", "rtf15", ("--wind-speed", "10", "--turbulence", "light"), group=_S),
-    Case("wind 10 moderate", "rtf15", ("--wind-speed", "10", "--turbulence", "moderate"), group=_S),
-    Case("MEMS IMU", "rtf15", ("--imu", "mems"), group=_S),
-    Case("GNSS latency 300 ms", "rtf15", ("--gnss-latency-ms", "300:300"), group=_S),
+    Case("coef error 30%", "rtf15", ("--coef-error", "0.3"), _FAST, group=_S),
+    Case("coef error 100%", "rtf15", ("--coef-error", "1.0"), _FAST, group=_S),
+    Case("wind 0", "rtf15", ("--wind-speed", "0", "--turbulence", "none"), _FAST, group=_S),
+    Case("wind 5 light", "rtf15", ("--wind-speed", "5", "--turbulence", "light"), _FAST, group=_S),
+    Case(
+        "wind 5 moderate",
+        "rtf15",
+        ("--wind-speed", "5", "--turbulence", "moderate"),
+        _FAST,
+        group=_S,
+    ),
+    Case(
+        "wind 10 light", "rtf15", ("--wind-speed", "10", "--turbulence", "light"), _FAST, group=_S
+    ),
+    Case(
+        "wind 10 moderate",
+        "rtf15",
+        ("--wind-speed", "10", "--turbulence", "moderate"),
+        _FAST,
+        group=_S,
+    ),
+    Case("MEMS IMU", "rtf15", ("--imu", "mems"), _FAST, group=_S),
+    Case("GNSS latency 300 ms", "rtf15", ("--gnss-latency-ms", "300:300"), _FAST, group=_S),
 )
 
 
