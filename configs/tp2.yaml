@@ -129,10 +129,21 @@ filter:
   process_noise:
     force: {value: 0.3, unit: m/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the specific force (body)", source: "tuned"}
     moment: {value: 0.5, unit: rad/s^2/sqrt(Hz), min: 0, max: 100, description: "model uncertainty of the angular acceleration (body)", source: "tuned"}
-    wind: {value: 0.3, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind random walk (the vertical wind is Gauss-Markov, wind_model)", source: "tuned on rtf15 (moderate Dryden turbulence): 0.05 cannot follow the gusts and the filter rejects its GNSS; docs/estimator.md"}
+    wind: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "wind random walk, used only for an axis whose Gauss-Markov model is off (wind_model tau <= 0)", source: "tuned"}
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
+  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  wind_model:
+    horizontal_sigma: {value: 1.5, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "between Dryden light (1.06) and moderate (2.12) at low altitude"}
+    horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}
+    vertical_sigma: {value: 1.0, unit: m/s, min: 0, max: 20, description: "vertical gust 1-sigma (Gauss-Markov about zero)", source: "between Dryden light (0.7) and moderate (1.4)"}
+    vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V = 50 m / 25 m/s"}
+    mean_tau_s: {value: 60.0, unit: s, min: 0.1, max: 10000, description: "averaging time of the tracked mean horizontal wind", source: "tuned"}
+    coast_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind random walk while coasting (no GNSS accepted)", source: "tuned: slow mean-wind change"}
+    coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
+  recovery:
+    after_s: {value: 5.0, unit: s, min: 0, max: 600, description: "consecutive GNSS gate rejections this long -> reset the observed block and force-fuse (0: off)", source: "chosen, PX4-style reset"}
   init:
     wind_sigma: {value: 3.0, unit: m/s, min: 0, max: 50, description: "initial wind sigma", source: "chosen"}
     omega_sigma: {value: 0.01, unit: rad/s, min: 0, max: 10, description: "initial body-rate sigma", source: "chosen"}

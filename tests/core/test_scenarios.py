@@ -12,6 +12,7 @@ import pytest
 from shared import earth, keys
 from shared.messages import Message
 from shared.rotations import quat_conj, quat_log, quat_mult
+from tests.core.test_robustness import tuned_config
 from vdm_estimator import navigate
 from vdm_estimator.bench import TruthInit
 from vdm_estimator.config import load_platform_config
@@ -124,10 +125,11 @@ def test_nees_consistent_with_gnss(flight: SyntheticFlight) -> None:
     assert 0.1 < mean_per_dof < 3.0, mean_per_dof
 
 
-def test_outage_drift_far_below_inertial_coasting(flight: SyntheticFlight) -> None:
+def test_outage_drift_far_below_inertial_coasting(flight: SyntheticFlight, tmp_path: Path) -> None:
     # Given GiiNav and the VDM filter (handed over at ~43 s) on the same flight, GNSS withheld
-    # for 25 s from 70 s (a short stand-in for the paper's 5 min after 10 min)
-    cfg = load_platform_config("tp2")
+    # for 25 s from 70 s (a short stand-in for the paper's 5 min after 10 min); the flight is in
+    # still air with a constant wind, so the filter is tuned for it (random-walk wind, no gusts)
+    cfg = tuned_config(tmp_path, {"wind_model": {"horizontal_tau_s": 0.0}})
     t0 = int(flight.t_ns[0])
     outage = (t0 + 70 * S, t0 + 95 * S)
     sol = run_navigation(flight.messages, cfg, [outage], reduce_after_s=-1.0)
