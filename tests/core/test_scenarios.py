@@ -12,7 +12,6 @@ import pytest
 from shared import earth, keys
 from shared.messages import Message
 from shared.rotations import quat_conj, quat_log, quat_mult
-from tests.core.test_robustness import tuned_config
 from vdm_estimator import navigate
 from vdm_estimator.bench import TruthInit
 from vdm_estimator.config import load_platform_config
@@ -21,6 +20,8 @@ from vdm_estimator.core.synthetic import SyntheticFlight, simulate
 from vdm_estimator.core.vdm import build_vdm
 from vdm_estimator.navigate import run_navigation
 from vdm_estimator.platforms import load_platform
+
+from .test_robustness import tuned_config
 
 NAMES = {keys.IMU: "imu", keys.GNSS_POS: "gnss_pos", keys.GNSS_VEL: "gnss_vel"}
 S = 10**9
