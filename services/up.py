@@ -1,0 +1,238 @@
+"""``vdmnav up``: the whole service graph on this machine, on loopback.
+
+Starts, as subprocesses, the onboard router (``tcp/127.0.0.1:<port>``), then the recorder,
+GCS bridge (writing an ``.rrd``), time sync, GiiNav and the VDM estimator as peers of it; waits
+for their liveliness tokens; then ingest replaying a flight (``--speed``). Ctrl-C / SIGTERM
+stops everything (SIGTERM to each, in reverse start order, router last). With
+``--exit-after-replay`` it stops by itself once the replay is over and the estimators have
+drained their inboxes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from shared import keys
+from shared.messages import Status, decode
+from shared.zenoh_session import ZenohSettings
+
+log = logging.getLogger(__name__)
+REPO = Path(__file__).resolve().parents[1]
+#: services started before ingest (their liveliness tokens are awaited)
+PEERS = ("recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
+ESTIMATORS = ("giinav", "vdm")
+
+
+@dataclass
+class GraphOptions:
+    """What ``up`` starts. ``cc``: ``sync`` (ingest sends raw commands, time sync re-tags them)
+    or ``log`` (ingest replays the log's GPS-time commands; no time-sync process)."""
+
+    flight: Path
+    out_dir: Path
+    speed: float = 1.0
+    port: int = 7447
+    vehicle: str = keys.DEFAULT_VEHICLE
+    platform: str = "tp2"
+    cc: str = "sync"
+    giinav_every: int = 2
+    extra: dict[str, list[str]] = field(default_factory=dict)
+
+    @property
+    def endpoint(self) -> str:
+        """The router's loopback endpoint."""
+        return f"tcp/127.0.0.1:{self.port}"
+
+    @property
+    def rrd(self) -> Path:
+        """The GCS bridge's rerun recording."""
+        return self.out_dir / "graph.rrd"
+
+    @property
+    def record(self) -> Path:
+        """The recorder's flight log."""
+        return self.out_dir / "graph_record.mcap"
+
+
+def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:
+    """(name, argv) of every process in start order (router first, ingest last)."""
+    py, ep, veh = sys.executable, o.endpoint, ["--vehicle", o.vehicle]
+
+    def svc(name: str, *args: str) -> tuple[str, list[str]]:
+        argv = [py, "-m", f"services.{name}", "--connect", ep, *veh, *args]
+        return name, argv + o.extra.get(name, [])
+
+    out = [("router", [py, "-m", "services.router", "--listen", ep])]
+    out.append(svc("recorder", "-o", str(o.record)))
+    out.append(svc("gcs_bridge", "--rrd", str(o.rrd)))
+    if o.cc == "sync":
+        out.append(svc("time_sync"))
+    out.append(svc("giinav", "--platform", o.platform, "--publish-every", str(o.giinav_every)))
+    out.append(svc("vdm", "--platform", o.platform))
+    cc = "off" if o.cc == "sync" else "log"
+    out.append(svc("ingest", "--replay", str(o.flight), "--speed", str(o.speed), "--cc", cc,
+                   "--wait-subscribers", "30"))  # fmt: skip
+    return out
+
+
+class Graph:
+    """The running processes of one ``up`` (a context manager: stops everything on exit)."""
+
+    def __init__(self, options: GraphOptions) -> None:
+        self.o = options
+        self.procs: dict[str, subprocess.Popen[bytes]] = {}
+        self.codes: dict[str, int] = {}
+        self.session: zenoh.Session | None = None
+
+    def start(self, stop: threading.Event | None = None, timeout_s: float = 60.0) -> None:
+        """Start the router and peers, wait for their tokens, then start ingest."""
+        self.o.out_dir.mkdir(parents=True, exist_ok=True)
+        cmds = commands(self.o)
+        env = dict(os.environ, PYTHONPATH=str(REPO))
+        for name, argv in cmds[:-1]:
+            self._spawn(name, argv, env)
+            if name == "router":
+                time.sleep(0.3)
+        settings = ZenohSettings(mode="peer", listen=("tcp/127.0.0.1:0",),
+                                 connect=(self.o.endpoint,))  # fmt: skip
+        self.session = zenoh.open(settings.to_config())
+        want = {n for n, _ in cmds[1:-1]}
+        end = time.monotonic() + timeout_s
+        while (missing := want - self.alive()) and time.monotonic() < end:
+            if stop is not None and stop.is_set():
+                return
+            self._check_running()
+            time.sleep(0.2)
+        if missing:
+            raise RuntimeError(f"up: services not alive after {timeout_s:.0f} s: {sorted(missing)}")
+        self._spawn(*cmds[-1], env)
+
+    def _spawn(self, name: str, argv: list[str], env: dict[str, str]) -> None:
+        logf = open(self.o.out_dir / f"{name}.log", "wb")  # noqa: SIM115 (kept for the process)
+        self.procs[name] = subprocess.Popen(argv, cwd=REPO, env=env, stdout=logf, stderr=logf)
+        log.info("started %s (pid %d)", name, self.procs[name].pid)
+
+    def _check_running(self) -> None:
+        for name, p in self.procs.items():
+            if p.poll() is not None and name != "ingest":
+                raise RuntimeError(f"up: {name} exited with {p.returncode} "
+                                   f"(see {self.o.out_dir / (name + '.log')})")  # fmt: skip
+
+    def alive(self) -> set[str]:
+        """Names of the services whose liveliness token is present."""
+        assert self.session is not None
+        out = set()
+        for r in self.session.liveliness().get(keys.key("alive/*", self.o.vehicle), timeout=1):
+            if r.ok is not None:
+                out.add(str(r.ok.key_expr).rsplit("/", 1)[-1])
+        return out
+
+    def status(self, name: str) -> Status | None:
+        """The latest status of a service (its queryable), or None."""
+        assert self.session is not None
+        for r in self.session.get(keys.status_key(name, self.o.vehicle), timeout=2):
+            if r.ok is not None:
+                msg = decode(r.ok.payload.to_bytes())
+                return msg if isinstance(msg, Status) else None
+        return None
+
+    def wait_replay(self, stop: threading.Event | None = None, timeout_s: float = 600) -> bool:
+        """Wait for ingest to finish its replay, then for the estimators to drain their inbox."""
+        p = self.procs["ingest"]
+        end = time.monotonic() + timeout_s
+        while p.poll() is None and time.monotonic() < end:
+            if stop is not None and stop.is_set():
+                return False
+            time.sleep(0.2)
+        last: dict[str, int] = {}
+        idle = 0
+        while idle < 3 and time.monotonic() < end and not (stop is not None and stop.is_set()):
+            time.sleep(0.5)
+            now = {}
+            for n in ESTIMATORS:
+                st = self.status(n)
+                now[n] = -1 if st is None or st.metrics.get("inbox", 1) else st.counters["received"]
+            idle = idle + 1 if now == last and -1 not in now.values() else 0
+            last = now
+        return idle >= 3
+
+    def stop(self, timeout_s: float = 10.0) -> dict[str, int]:
+        """SIGTERM every process in reverse start order; returns their exit codes."""
+        if self.session is not None:
+            self.session.close()
+            self.session = None
+        for name in reversed(list(self.procs)):
+            p = self.procs[name]
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+            try:
+                self.codes[name] = p.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                self.codes[name] = -9
+        return dict(self.codes)
+
+    def __enter__(self) -> Graph:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+
+def add_parser(subparsers: Any) -> None:
+    """``vdmnav up``."""
+    p = subparsers.add_parser("up", help="start the whole service graph on loopback")
+    p.add_argument("flight", type=Path, help="flight log (.mcap) for ingest to replay")
+    p.add_argument("--speed", type=float, default=1.0, help="replay speed (default 1)")
+    p.add_argument("-o", "--out-dir", type=Path, default=Path("up_out"), help="outputs, logs")
+    p.add_argument("--port", type=int, default=7447, help="router port on 127.0.0.1")
+    p.add_argument("--platform", default="tp2", help="platform config")
+    p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id")
+    p.add_argument("--cc", choices=("sync", "log"), default="sync",
+                   help="commands re-tagged by time sync (sync) or the log's (log)")  # fmt: skip
+    p.add_argument("--exit-after-replay", action="store_true", help="stop when the replay ends")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry of ``vdmnav up``: run until Ctrl-C/SIGTERM (or the replay's end)."""
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s up %(levelname)s %(message)s")
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
+                     args.platform, args.cc)  # fmt: skip
+    with Graph(o) as g:
+        g.start(stop)
+        print(f"up: graph on {o.endpoint}; logs in {o.out_dir}; Ctrl-C stops")
+        if args.exit_after_replay:
+            g.wait_replay(stop)
+        else:
+            stop.wait()
+        codes = g.stop()
+    print("up: stopped " + ", ".join(f"{n}={c}" for n, c in codes.items()))
+    return 0 if all(c == 0 for c in codes.values()) else 1
+
+
+def main() -> int:
+    """``python -m services.up``."""
+    p = argparse.ArgumentParser(prog="python -m services.up")
+    sub = p.add_subparsers()
+    add_parser(sub)
+    return int(run(p.parse_args(["up", *sys.argv[1:]])))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,40 @@
+"""VDM estimator service (``vdmnav vdm`` / ``python -m services.vdm``)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from shared.service import add_service_args, main
+
+NAME = "vdm"
+
+
+def build_parser(p: argparse.ArgumentParser) -> None:
+    """VDM estimator arguments."""
+    p.add_argument("--platform", help="platform config name or path (default tp2)")
+    p.add_argument(
+        "--reduce-after", dest="reduce_after", type=float, help="override reduce_after_s [s]"
+    )
+    p.add_argument(
+        "--no-replay-topic",
+        dest="replay_topic",
+        action="store_const",
+        const=False,
+        help="do not publish back-propagated epochs on nav/vdm/replay",
+    )
+
+
+def add_parser(subparsers: Any) -> None:
+    """``vdmnav vdm``."""
+    p = subparsers.add_parser(NAME, help="VDM estimator: resource manager, nav/vdm solution")
+    add_service_args(p)
+    build_parser(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry of ``vdmnav vdm``."""
+    from services.vdm.service import run as run_service
+
+    return main(NAME, args, run_service)
