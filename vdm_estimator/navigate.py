@@ -9,6 +9,7 @@ GNSS is withheld from both during the outages. The solution file is described in
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -182,6 +183,8 @@ def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict
         out["stats"] = np.array(
             [[s.received, s.late, s.too_old, s.duplicate, s.accepted, s.rejected, s.missed]
              for s in st.values()], np.int64)  # fmt: skip
+        out["stats_full"] = {k: dataclasses.asdict(v) for k, v in st.items()}
+        out["n_resets"] = int(getattr(rm.ekf, "n_resets", 0))
         out["switch_epochs"] = np.array([k for k, _ in rm.switch_log], np.int64)
         out["n_rollbacks"] = np.array(rm.n_rollbacks)
     return out

@@ -153,11 +153,9 @@ def navigate_methods(
         meta["wall_s"][name] = time.perf_counter() - t
         if name in VDM_VARIANTS and len(raw["t_ns"]):
             sol.add(name, **vdm_arrays(raw, cfg.name))
-            if "stats_names" in raw:
-                meta["stats"][name] = {
-                    str(k): [int(v) for v in row]
-                    for k, row in zip(raw["stats_names"], raw["stats"], strict=True)
-                }
+            if "stats_full" in raw:
+                meta["stats"][name] = raw["stats_full"]
+                meta.setdefault("n_resets", {})[name] = raw["n_resets"]
                 meta.setdefault("switch_epochs", {})[name] = [int(k) for k in raw["switch_epochs"]]
         if "ins" in methods and "ins" not in sol.methods and len(raw["giinav_t_ns"]):
             sol.add("ins", t_ns=raw["giinav_t_ns"], lla=raw["giinav_lla"], v_n=raw["giinav_v_n"],
