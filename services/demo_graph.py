@@ -18,7 +18,7 @@ import zenoh
 from services.up import Graph, GraphOptions
 from services.vdm.service import NAV_VDM_REPLAY
 from shared import keys
-from shared.messages import GnssOutageCommand, NavSolution, decode, encode
+from shared.messages import GnssOutageCommand, MessageError, NavSolution, decode, encode
 from vdm_estimator.solution import Solution
 
 NAV_KEYS = (keys.NAV_VDM, NAV_VDM_REPLAY, keys.NAV_GIINAV)
@@ -33,6 +33,7 @@ class NavCollector:
         self.flight_ns = 0
         self.rows: dict[str, list[tuple[NavSolution, int]]] = {k: [] for k in NAV_KEYS}
         self.imu_wall: dict[int, int] = {}
+        self.rejected = 0
         self._subs = [
             session.declare_subscriber(keys.key(s, vehicle), self._cb(s))
             for s in (*NAV_KEYS, keys.IMU)
@@ -53,7 +54,11 @@ class NavCollector:
                 suffix, data, wall = self.q.get_nowait()
             except queue.Empty:
                 return
-            msg = decode(data)
+            try:
+                msg = decode(data)
+            except MessageError:
+                self.rejected += 1
+                continue
             if suffix == keys.IMU:
                 self.flight_ns = max(self.flight_ns, msg.t_ns)
                 self.imu_wall[msg.t_ns] = wall
