@@ -1,8 +1,8 @@
 """The whole graph (``services.up``) on a short simulated flight: GiiNav hands over to the VDM
 estimator, an outage is put on ``cmd/gnss_outage``, corrupt samples are injected, every process
 exits 0, and the VDM solution equals the offline runner's within 3 m (measured: median 3 cm,
-max 0.25-1.7 m; the hand-over epoch varies by up to 80 ms between runs; the graph's clock is the newest sensor stamp, the runner's the log
-arrival time, so epochs complete at slightly different calls)."""
+max 0.25-1.7 m: the hand-over epoch varies by up to 80 ms between runs; the graph's clock
+is the newest sensor stamp, the runner's the log arrival time)."""
 
 from __future__ import annotations
 
