@@ -190,6 +190,29 @@ class MatrixMessage(Message):
     value: Matrix = field(compare=False)
 
 
+@dataclass(frozen=True)
+class VdmInit(Message):
+    """GiiNav's state handed to the VDM filter at ``t_ns`` (the last IMU stamp it processed).
+
+    ``lla`` CoM [rad, rad, m], ``v_n`` [m/s] NED, ``q_nb`` scalar-first body FRD -> NED,
+    ``bias_f`` [m/s^2], ``bias_w`` [rad/s], ``covariance`` (15, 15) of
+    ``[dp_NED m, dv_n, dtheta_b rad, db_f, db_w]``; ``wind_n`` [m/s] (empty or 3) and
+    ``wind_cov`` (0x0 or 3x3) when GiiNav estimates wind; ``omega_b`` (empty or 3) the last
+    bias-corrected gyro sample [rad/s]. Published on ``keys.NAV_GIINAV_INIT``.
+    """
+
+    KIND: ClassVar[str] = "vdm_init"
+    lla: Vec3
+    v_n: Vec3
+    q_nb: Vec4
+    bias_f: Vec3
+    bias_w: Vec3
+    covariance: Matrix = field(compare=False)
+    wind_n: tuple[float, ...]
+    wind_cov: Matrix = field(compare=False)
+    omega_b: tuple[float, ...]
+
+
 MESSAGE_TYPES: dict[str, type[Message]] = {
     cls.KIND: cls
     for cls in (
@@ -207,6 +230,7 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         GnssOutageCommand,
         Status,
         MatrixMessage,
+        VdmInit,
     )
 }
 

@@ -27,6 +27,9 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "services.gcs_bridge",
     "services.recorder",
     "services.outage",
+    "services.giinav",
+    "services.vdm",
+    "services.up",
     "vdm_estimator.giinav.bench",
 )
 

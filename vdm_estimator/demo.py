@@ -1,9 +1,11 @@
 """``vdmnav demo``: the main job on its built-in default.
 
-Simulates a standard flight (``rtf15``: TP2, 16 min, an 8-minute GNSS outage after 6 min),
-navigates it with the VDM filter, inertial coasting and wind-relative dead reckoning, and prints
-the outage table beside the wind floor, with the plots it wrote. ``--graph`` runs the same flight
-through the Zenoh service graph instead of the offline runner (when the graph is available).
+Simulates a standard flight (``rtf15``: TP2, 16 min, an 8-minute GNSS outage after 6 min), flies
+it through the whole Zenoh service graph on loopback (router, ingest, time sync, GiiNav, VDM
+estimator, GCS bridge writing a rerun ``.rrd``, recorder) at accelerated time, injects the outage
+by a Zenoh put, and prints the outage table (VDM, inertial coasting, wind-relative dead reckoning,
+wind floor) with the recording and plots it wrote. ``--offline`` runs the offline runner
+(``vdmnav navigate``) instead of the graph.
 """
 
 from __future__ import annotations
@@ -13,13 +15,17 @@ from pathlib import Path
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    p = sub.add_parser("demo", help="run the built-in demonstration (simulate, navigate, evaluate)")
+    p = sub.add_parser("demo", help="simulate a flight, fly it through the service graph, evaluate")
     p.add_argument("--out", default="out/demo", help="output folder")
     p.add_argument(
         "--scenario", default="rtf15", help="simulator scenario (vdmnav simulate --list)"
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration", type=float, default=None, help="shorten the flight (s)")
+    p.add_argument(
+        "--speed", type=float, default=8.0, help="replay speed of the graph (x real time)"
+    )
+    p.add_argument("--offline", action="store_true", help="offline runner instead of the graph")
     p.set_defaults(func=run)
 
 
@@ -29,21 +35,41 @@ def run(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    scenario = get_scenario(args.scenario)
     flight, sol = out / f"{args.scenario}.mcap", out / f"{args.scenario}.npz"
-    config = get_scenario(args.scenario).platform
     sim = ["simulate", "--scenario", args.scenario, "--seed", str(args.seed), "-o", str(flight)]
     if args.duration:
         sim += ["--duration", str(args.duration)]
-    steps = [
-        sim,
-        ["navigate", str(flight), "--config", config, "-o", str(sol)],
-        ["evaluate", str(sol), "--reference", str(flight), "--json", str(out / "evaluation.json"),
-         "--plots", str(out / "plots")],
-    ]  # fmt: skip
-    for argv in steps:
-        print(f"$ vdmnav {' '.join(argv)}", flush=True)
-        rc = main(argv)
-        if rc != 0:
-            return rc
-    print(f"demo: flight {flight}, solution {sol}, plots in {out / 'plots'}")
+    print(f"$ vdmnav {' '.join(sim)}", flush=True)
+    if main(sim) != 0:
+        return 1
+    if args.offline:
+        nav = ["navigate", str(flight), "--config", scenario.platform, "-o", str(sol)]
+        print(f"$ vdmnav {' '.join(nav)}", flush=True)
+        if main(nav) != 0:
+            return 1
+        extra = ""
+    else:
+        from services.demo_graph import run_graph_demo
+        from shared.flightlog import read_flight
+
+        outages = read_flight(flight).info.outages
+        if not outages:
+            print(f"error: scenario {args.scenario} has no outage to inject")
+            return 1
+        start_s, dur_s = outages[0]
+        print(f"service graph at {args.speed:g}x, outage {dur_s:.0f} s injected at {start_s:.0f} s")
+        res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s)
+        sol = Path(res["solution"])
+        bad = {k: c for k, c in res["codes"].items() if c != 0}
+        if bad:
+            print(f"error: services exited with {bad}")
+            return 1
+        extra = f", rerun recording {res['rrd']}, traffic log {res['record']}"
+    ev = ["evaluate", str(sol), "--reference", str(flight), "--json", str(out / "evaluation.json"),
+          "--plots", str(out / "plots")]  # fmt: skip
+    print(f"$ vdmnav {' '.join(ev)}", flush=True)
+    if main(ev) != 0:
+        return 1
+    print(f"demo: flight {flight}, solution {sol}, plots in {out / 'plots'}{extra}")
     return 0

@@ -37,7 +37,7 @@ from vdm_estimator.navigate import STREAMS
 
 log = logging.getLogger(__name__)
 
-NAV_VDM_REPLAY = "nav/vdm/replay"
+NAV_VDM_REPLAY = keys.NAV_VDM_REPLAY
 CLOCK_STREAMS = (keys.IMU, keys.BARO, keys.AIRSPEED, keys.RPM)
 PENDING_MAX = 200_000  # samples kept before the hand-over (~10 min of a 100 Hz IMU graph)
 INIT_QUERY_PERIOD_S = 1.0
