@@ -68,6 +68,17 @@ FIELD_DOCS: dict[str, dict[str, str]] = {
     },
     "status": {"counters": "integer counters by name", "metrics": "float metrics (may be NaN)"},
     "matrix": {"name": "matrix name (e.g. P)", "value": "float64 matrix (msgpack ext 10)"},
+    "vdm_init": {
+        "lla": "GiiNav position (CoM) [lat rad, lon rad, h m]",
+        "v_n": "velocity NED [m/s]",
+        "q_nb": "attitude quaternion body FRD -> NED, scalar first",
+        "bias_f": "accelerometer bias [m/s^2]",
+        "bias_w": "gyro bias [rad/s]",
+        "covariance": "15x15 covariance of [dp_NED m, dv_n, dtheta_b rad, db_f, db_w]",
+        "wind_n": "wind NED [m/s] (empty when GiiNav has no wind states)",
+        "wind_cov": "3x3 wind covariance (0x0 when absent)",
+        "omega_b": "last bias-corrected gyro sample [rad/s] (empty when absent)",
+    },
 }
 
 

@@ -57,4 +57,12 @@ def samples(t: int = T0) -> list[tuple[str, m.Message]]:
             m.Status(t, "vdm", {"fused": 12, "rejected": 0}, {"nis": float("nan"), "x": 1.5}),
         ),
         (keys.key("cov").split("/", 2)[2], m.MatrixMessage(t, "vdm", "P", np.eye(3) * 2.0)),
+        (
+            keys.NAV_GIINAV_INIT,
+            m.VdmInit(
+                t, "giinav", (0.82, 0.11, 400.0), (20.0, 1.0, 0.0), (1.0, 0.0, 0.0, 0.0),
+                (0.0, 0.0, 0.01), (0.0, 1e-5, 0.0), np.eye(15) * 0.5, (3.0, -1.0, 0.0),
+                np.eye(3), (0.0, 0.01, 0.0),
+            ),  # fmt: skip
+        ),
     ]
