@@ -135,7 +135,7 @@ filter:
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
   # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
   wind_model:
-    horizontal_sigma: {value: 1.5, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "between Dryden light (1.06) and moderate (2.12) at low altitude"}
+    horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "tuned on rtf15 + off13 (mean outage RMS 264 m vs 309 m at 1.5; docs/estimator.md)"}
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}
     vertical_sigma: {value: 1.0, unit: m/s, min: 0, max: 20, description: "vertical gust 1-sigma (Gauss-Markov about zero)", source: "between Dryden light (0.7) and moderate (1.4)"}
     vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V = 50 m / 25 m/s"}

@@ -25,7 +25,9 @@ from vdm_estimator.platforms.reduction import reduce_platform
 from vdm_estimator.sensors import build_sensors
 
 #: Expected command period and waiting time when the configuration does not name them [s].
-COMMAND_SPEC = StreamSpec(period_s=0.02, wait_s=0.0)
+#: Commands wait 30 ms for late arrivals (time-sync re-tagging delays them by a few ms): a
+#: command later than that is back-propagated.
+COMMAND_SPEC = StreamSpec(period_s=0.02, wait_s=0.03)
 
 
 def make_reducer(full: VdmPlatform) -> SwitchFactory:
