@@ -75,3 +75,21 @@ def test_batch_imu_rejects_non_increasing_time(truth_wind: Truth) -> None:
     t = truth_wind.t_ns[[2, 1, 3]]
     with pytest.raises(ValueError, match="not increasing"):
         nav.process_imu_batch(t, truth_wind.f_b[0:3], truth_wind.omega_b[0:3])
+
+
+def test_rejected_gnss_recovers_after_the_timeout(truth_wind: Truth) -> None:
+    # Given a navigator whose position is 300 m off with a small covariance (as after a long
+    # coast with an optimistic covariance)
+    nav = GiiNav(GiiNavConfig(lever_gnss=tuple(LEVER), recovery_s=5.0))
+    lla0 = truth_wind.lla[0].copy()
+    lla0[0] += 300.0 / 6.37e6
+    nav.initialise(int(truth_wind.t_ns[0]), lla0, truth_wind.v_n[0], truth_wind.q_nb[0])
+    # When GNSS arrives for 4 s: every position sample is rejected, nothing recovered
+    _feed(nav, truth_wind, 0, 400)
+    st = nav.stats["gnss_pos"]
+    assert st.accepted == 0 and st.rejected > 10 and st.recovered == 0
+    # Then after the 5 s timeout the position block is re-opened once and GNSS is fused again
+    _feed(nav, truth_wind, 400, 1000)
+    assert st.recovered == 1 and st.accepted > 20
+    err_n = (nav.solution().lla[0] - truth_wind.lla[1000, 0]) * 6.37e6
+    assert abs(err_n) < 5.0

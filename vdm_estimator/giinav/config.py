@@ -102,6 +102,7 @@ class GiiNavConfig:
     lever_gnss: tuple[float, float, float] = (0.0, 0.0, 0.0)
     gate_prob: float = 0.99999
     max_delay_s: float = 0.5
+    recovery_s: float = 5.0  # reject GNSS this long, then reset its block (ekf.InsEkf._update)
     fold_every: int = 10
     wind_states: bool = False
     wind_init_sigma: float = 5.0

@@ -45,6 +45,11 @@ class FusionStats:
     accepted: int = 0
     rejected: int = 0
     too_old: int = 0
+    recovered: int = 0  # force-fused by the rejection-recovery policy (also counted accepted)
+
+
+#: Error-state block a rejection recovery re-opens, per measurement kind.
+RECOVERY_BLOCKS = {"gnss_pos": slice(0, 3), "gnss_vel": slice(3, 6)}
 
 
 class InsEkf:
@@ -65,6 +70,7 @@ class InsEkf:
         self._snaps: deque[_Snap] = deque()
         self._pending: list[tuple[str, int, Model]] = []
         self._gates: dict[int, float] = {}
+        self._reject_since: dict[str, int] = {}
         self.last_nis = 0.0
         self._half_dt_ns = 5_000_000
         self._tau_a = config.imu.accel_bias_tau
@@ -215,7 +221,7 @@ class InsEkf:
         if t_meas_ns >= self.t_ns - self._half_dt_ns:
             self.flush()
             self.fold()
-            ok = self._update(model, (t_meas_ns - self.t_ns) * 1e-9)
+            ok = self._update(model, (t_meas_ns - self.t_ns) * 1e-9, name, t_meas_ns)
             self._count(st, ok)
             return ok
         if not self._snaps or self._snaps[0].t_ns > t_meas_ns:
@@ -256,7 +262,7 @@ class InsEkf:
                 t_cur, i = imu[j - 1][0], j
             self.fold()
             self.t_ns = t_cur
-            self._count(self.stats[name], self._update(model, (t_m - t_cur) * 1e-9))
+            self._count(self.stats[name], self._update(model, (t_m - t_cur) * 1e-9, name, t_m))
             self._snapshot()
         if i < len(imu):
             self._run(np.array([r for _t, r in imu[i:]]))
@@ -264,16 +270,42 @@ class InsEkf:
         self.fold()
         self._snapshot()
 
-    def _update(self, model: Model, dt_off: float) -> bool:
+    def _update(self, model: Model, dt_off: float, name: str | None = None, t_ns: int = 0) -> bool:
+        """Gated Joseph update. Rejection recovery (as PX4 EKF2's resets after a timeout): when
+        every ``name`` sample has been rejected for ``config.recovery_s``, the position (or
+        velocity) block is decorrelated and inflated to the innovation and the sample is fused
+        with the gate open; counted ``recovered``. Without it a filter that coasted through a
+        long outage with a too-small covariance would refuse GNSS for good."""
         y, H, R = model(self.x, self.n, dt_off)
+        ok = self._apply(H, R, y, self._gate(y.size))
+        if name is None or name not in RECOVERY_BLOCKS:
+            return ok
+        if ok:
+            self._reject_since.pop(name, None)
+            return ok
+        since = self._reject_since.setdefault(name, t_ns)
+        if t_ns - since < self.cfg.recovery_s * 1e9:
+            return False
+        b = RECOVERY_BLOCKS[name]
+        var = np.maximum(np.diag(self.P)[b], y[:3] ** 2 + np.diag(R)[:3])
+        self.P[b, :] = 0.0
+        self.P[:, b] = 0.0
+        self.P[b, b] = np.diag(var)
+        ok = self._apply(H, R, y, np.inf)
+        if ok:
+            self._reject_since.pop(name, None)
+            self.stats.setdefault(name, FusionStats()).recovered += 1
+        return ok
+
+    def _apply(self, H: Arr, R: Arr, y: Arr, gate: float) -> bool:
         try:
-            ok, nis, dx = kern.joseph_update_k(self.P, H, R, y, self._gate(y.size))
+            ok, nis, dx = kern.joseph_update_k(self.P, H, R, y, gate)
         except Exception:  # singular innovation covariance
             return False
         self.last_nis = nis
         if ok:
             self.inject(dx)
-        return ok
+        return bool(ok)
 
     def inject(self, dx: Arr) -> None:
         """Add an error-state correction ``dx`` (n,) to the nominal state (retraction of
