@@ -39,13 +39,19 @@ def _cli(argv: list[str]) -> int:
     return main(argv)
 
 
-def run_case(case: Case, work: Path, seed: int, duration: float | None) -> dict[str, Any]:
-    """Simulate (cached), navigate and evaluate one case; returns the evaluation object."""
+def run_case(
+    case: Case, work: Path, seed: int, duration: float | None, reuse: bool = False
+) -> dict[str, Any]:
+    """Simulate (cached), navigate and evaluate one case; returns the evaluation object.
+    ``reuse``: take the case's evaluation from an earlier run in ``work`` when there is one."""
     slug = case.label.replace(" ", "_").replace("/", "-").replace("%", "pc")
     flight = work / "flights" / f"{slug}.mcap"
     sol = work / "solutions" / f"{slug}.npz"
     res = work / "results" / f"{slug}.json"
     plots = work / "plots" / slug
+    if reuse and res.exists():
+        cached: dict[str, Any] = json.loads(res.read_text())
+        return cached
     if not flight.exists():
         flight.parent.mkdir(parents=True, exist_ok=True)
         argv = ["simulate", "--scenario", case.scenario, "--seed", str(seed), "-o", str(flight)]
@@ -63,6 +69,7 @@ def run_case(case: Case, work: Path, seed: int, duration: float | None) -> dict[
     out: dict[str, Any] = json.loads(res.read_text())
     out["navigate_s"] = nav_s
     out["plots"] = str(plots)
+    res.write_text(json.dumps(out, indent=2))
     return out
 
 
@@ -215,6 +222,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--duration", type=float, default=None, help="shorten every flight (s)")
     p.add_argument("--only", nargs="*", default=None, help="case labels to run")
     p.add_argument("--no-sensitivity", action="store_true", help="paper-like flights only")
+    p.add_argument("--reuse", action="store_true", help="reuse evaluations already in --work")
     p.set_defaults(func=run)
 
 
@@ -226,7 +234,7 @@ def run(args: argparse.Namespace) -> int:
     results = []
     for case in cases:
         print(f"== {case.label}")
-        results.append((case, run_case(case, work, args.seed, args.duration)))
+        results.append((case, run_case(case, work, args.seed, args.duration, args.reuse)))
     command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
     text = results_markdown(results, command)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
