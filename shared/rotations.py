@@ -133,3 +133,19 @@ def euler_from_quat(q: Vec) -> Vec:
     pitch = -math.asin(max(-1.0, min(1.0, float(R[2, 0]))))
     yaw = math.atan2(R[1, 0], R[0, 0])
     return np.array([roll, pitch, yaw])
+
+
+def quat_to_dcm_many(q: Vec) -> Vec:
+    """Vectorised :func:`quat_to_dcm`: ``R_nb`` (N, 3, 3) of unit quaternions ``q`` (N, 4)."""
+    q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    R = np.empty((len(q), 3, 3))
+    R[:, 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    R[:, 0, 1] = 2 * (q1 * q2 - q0 * q3)
+    R[:, 0, 2] = 2 * (q1 * q3 + q0 * q2)
+    R[:, 1, 0] = 2 * (q1 * q2 + q0 * q3)
+    R[:, 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    R[:, 1, 2] = 2 * (q2 * q3 - q0 * q1)
+    R[:, 2, 0] = 2 * (q1 * q3 - q0 * q2)
+    R[:, 2, 1] = 2 * (q2 * q3 + q0 * q1)
+    R[:, 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    return R

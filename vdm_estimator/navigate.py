@@ -26,6 +26,7 @@ from vdm_estimator.core.model import Arr
 from vdm_estimator.core.vdm import build_vdm
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.navigator import GiiNav
+from vdm_estimator.outages import in_outage, parse_outage
 
 #: flight-log key suffix -> VDM stream name
 STREAMS = {
@@ -70,11 +71,6 @@ class _Recorder:
     def on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         x, P = rm.ekf.x, rm.ekf.P
         self.rows[k] = (rm.t_ns, x.copy(), np.diag(P).copy(), x.shape[0])
-
-
-def in_outage(t_ns: int, outages: list[tuple[int, int]]) -> bool:
-    """True if ``t_ns`` lies in one of the ``[start, end)`` windows [GPS ns]."""
-    return any(a <= t_ns < b for a, b in outages)
 
 
 def run_navigation(
@@ -188,18 +184,6 @@ def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict
         out["switch_epochs"] = np.array([k for k, _ in rm.switch_log], np.int64)
         out["n_rollbacks"] = np.array(rm.n_rollbacks)
     return out
-
-
-def parse_outage(text: str) -> tuple[float, float]:
-    """``START:DURATION`` [s after the flight's t0] -> (start, duration)."""
-    try:
-        a, b = text.split(":")
-        start, dur = float(a), float(b)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"--outage {text!r}: expected START:DURATION") from exc
-    if start < 0 or dur <= 0:
-        raise argparse.ArgumentTypeError(f"--outage {text!r}: need START >= 0, DURATION > 0")
-    return start, dur
 
 
 def add_parser(subparsers: Any) -> None:

@@ -25,6 +25,7 @@ from vdm_estimator.config import PlatformConfig
 from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_reckoning
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
 from vdm_estimator.navigate import run_navigation
+from vdm_estimator.outages import outage_windows_ns
 from vdm_estimator.solution import Solution
 
 VDM_VARIANTS = ("vdm", "vdm_full", "vdm_airspeed")
@@ -131,7 +132,7 @@ def navigate_methods(
 ) -> Solution:
     """Run ``methods`` over ``flight`` with GNSS withheld in ``spans`` ((start_s, duration_s))."""
     info = flight.info
-    outages = [(info.t0_ns + round(s * 1e9), info.t0_ns + round((s + d) * 1e9)) for s, d in spans]
+    outages = outage_windows_ns(info.t0_ns, spans)
     noise = _imu_noise(flight, imu)
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
     gcfg = GiiNavConfig(imu=noise, lever_gnss=lever)  # type: ignore[arg-type]

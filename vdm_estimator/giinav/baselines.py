@@ -18,6 +18,12 @@ import numpy.typing as npt
 
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.navigator import GiiNav
+from vdm_estimator.outages import in_outage
+
+__all__ = [
+    "KINDS", "RunResult", "SensorEvent", "in_outage", "ins_coasting", "run_events",
+    "wind_dead_reckoning",
+]  # fmt: skip
 
 Arr = npt.NDArray[np.float64]
 KINDS = ("imu", "gnss_pos", "gnss_vel", "airspeed")
@@ -45,11 +51,6 @@ class RunResult:
     q_nb: Arr
     pos_sigma: Arr
     aligned: npt.NDArray[np.bool_]
-
-
-def in_outage(t_ns: int, outages: Sequence[tuple[int, int]]) -> bool:
-    """True if ``t_ns`` lies in one of the ``[start, end)`` windows (GPS ns)."""
-    return any(a <= t_ns < b for a, b in outages)
 
 
 def run_events(

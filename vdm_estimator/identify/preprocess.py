@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.signal import lfilter, lfilter_zi, savgol_filter
 
+from shared.rotations import quat_to_dcm_many as _quat_to_dcm_many
 from vdm_estimator.config import PlatformConfig
 
 Arr = npt.NDArray[np.float64]
@@ -72,19 +73,7 @@ class Samples:
 
 def quat_to_dcm_many(q: Arr) -> Arr:
     """``R_nb`` (N, 3, 3) from scalar-first Hamilton quaternions ``q`` (N, 4)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    q0, q1, q2, q3 = q.T
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-    R[:, 0, 1] = 2 * (q1 * q2 - q0 * q3)
-    R[:, 0, 2] = 2 * (q1 * q3 + q0 * q2)
-    R[:, 1, 0] = 2 * (q1 * q2 + q0 * q3)
-    R[:, 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-    R[:, 1, 2] = 2 * (q2 * q3 - q0 * q1)
-    R[:, 2, 0] = 2 * (q1 * q3 - q0 * q2)
-    R[:, 2, 1] = 2 * (q2 * q3 + q0 * q1)
-    R[:, 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-    return R
+    return _quat_to_dcm_many(q / np.linalg.norm(q, axis=1, keepdims=True))
 
 
 def _interp(t: Arr, tp: Arr, xp: Arr) -> Arr:

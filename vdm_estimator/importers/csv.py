@@ -8,7 +8,6 @@ all times ``t_s`` are GPS time in seconds (float: resolution ~0.25 us at today's
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +17,7 @@ from shared import keys
 from shared import messages as m
 from shared.flightlog import FlightInfo, FlightLogWriter
 from vdm_estimator.importers.csv_tables import Col, DataImportError, read_table
+from vdm_estimator.outages import parse_outage
 
 #: Actuator command names per platform config, in ``u`` order (docs/conventions.md).
 PLATFORM_ACTUATORS: dict[str, tuple[str, ...]] = {
@@ -184,17 +184,6 @@ def import_csv(
             _reference(w, d / "reference.csv")
     tmp.replace(out)
     return info
-
-
-def parse_outage(text: str) -> tuple[float, float]:
-    """``START:DURATION`` in seconds after the flight start."""
-    try:
-        a, b = (float(x) for x in text.split(":"))
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"outage {text!r}: expected START:DURATION") from exc
-    if not (math.isfinite(a) and math.isfinite(b) and a >= 0 and b > 0):
-        raise argparse.ArgumentTypeError(f"outage {text!r}: need START >= 0, DURATION > 0")
-    return a, b
 
 
 def add_parser(subparsers: Any) -> None:

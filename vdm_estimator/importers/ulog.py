@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from shared.flightlog import FlightInfo, FlightLogWriter
-from vdm_estimator.importers.csv import PLATFORM_ACTUATORS, parse_outage
+from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
 from vdm_estimator.importers.csv_tables import DataImportError
 from vdm_estimator.importers.ulog_map import (
     AIRSPEED_NAMES,
@@ -21,6 +21,7 @@ from vdm_estimator.importers.ulog_map import (
     UlogMapError,
     convert,
 )
+from vdm_estimator.outages import parse_outage
 
 TOPICS = (
     "sensor_combined",

@@ -20,26 +20,11 @@ import numpy as np
 from scipy.signal import lfilter
 
 from shared import earth
+from shared.rotations import quat_to_dcm_many
 from vdm_estimator.sim import layout as L  # noqa: N812
 
 DEG = math.pi / 180.0
 MG = 9.80665e-3
-
-
-def quat_to_dcm_many(q: np.ndarray) -> np.ndarray:
-    """R_nb for quaternions ``q`` (N, 4) -> (N, 3, 3)."""
-    q0, q1, q2, q3 = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((len(q), 3, 3))
-    R[:, 0, 0] = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
-    R[:, 0, 1] = 2 * (q1 * q2 - q0 * q3)
-    R[:, 0, 2] = 2 * (q1 * q3 + q0 * q2)
-    R[:, 1, 0] = 2 * (q1 * q2 + q0 * q3)
-    R[:, 1, 1] = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
-    R[:, 1, 2] = 2 * (q2 * q3 - q0 * q1)
-    R[:, 2, 0] = 2 * (q1 * q3 - q0 * q2)
-    R[:, 2, 1] = 2 * (q2 * q3 + q0 * q1)
-    R[:, 2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
-    return R
 
 
 def gauss_markov(n: int, sigma: np.ndarray, tau: float, dt: float,
