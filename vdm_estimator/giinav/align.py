@@ -20,7 +20,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from shared.rotations import euler_from_quat, quat_exp, quat_from_euler, quat_mult, quat_to_dcm
+from shared.rotations import euler_from_quat, quat_from_euler
+from vdm_estimator.giinav._align_kernels import tilt_step_k
 
 Arr = npt.NDArray[np.float64]
 
@@ -41,6 +42,7 @@ class TiltAhrs:
         self.t_ns = 0
         self.tas: float | None = None
         self.tas_t_ns = 0
+        self._dv_scratch = np.zeros(2)
 
     def _up_meas(self, f_b: Arr, omega_b: Arr) -> Arr:
         fresh = self.tas is not None and self.t_ns - self.tas_t_ns < 1_000_000_000
@@ -58,25 +60,28 @@ class TiltAhrs:
         """True airspeed [m/s]; preferred over GNSS speed for the centripetal term (wind)."""
         self.tas, self.tas_t_ns = tas, t_ns
 
-    def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
-        """One IMU sample (interval averages, stamped at the interval end)."""
+    def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr, dv: Arr | None = None) -> None:
+        """One IMU sample (interval averages, stamped at the interval end).
+
+        ``dv`` (2,) [m/s], if given, accumulates the horizontal velocity increment
+        ``(R(q) f_b dt)[0:2]`` with the attitude before this step (the GSF's input).
+        """
         if self.q is None:
             u = self._up_meas(f_b, omega_b)  # u = -g_b / |g|
             roll = math.atan2(-u[1], -u[2])
             pitch = math.atan2(u[0], math.hypot(u[1], u[2]))
-            self.q = quat_from_euler(roll, pitch, 0.0)
+            self.q = np.array(quat_from_euler(roll, pitch, 0.0), dtype=np.float64)
             self.t_ns = t_ns
             return
         dt = (t_ns - self.t_ns) * 1e-9
         self.t_ns = t_ns
-        u_meas = self._up_meas(f_b, omega_b)
-        R = quat_to_dcm(self.q)
-        u_est = -R[2, :]  # R_bn [0, 0, -1]
-        e = np.cross(u_meas, u_est)
-        self.bias -= self.ki * e * dt
-        w = omega_b - self.bias + self.kp * e
-        self.q = quat_mult(self.q, quat_exp(w * dt))
-        self.q = self.q / np.linalg.norm(self.q)
+        fresh = self.tas is not None and t_ns - self.tas_t_ns < 1_000_000_000
+        v = self.tas if fresh and self.tas is not None else self.speed
+        f = np.asarray(f_b, dtype=np.float64)
+        w = np.asarray(omega_b, dtype=np.float64)
+        acc = self._dv_scratch if dv is None else dv
+        tilt_step_k(self.q, self.bias, acc, f, w, dt, float(v), float(self.speed_dot), self.kp,
+                    self.ki)  # fmt: skip
 
 
 class YawGsf:
@@ -167,9 +172,10 @@ class InAirAligner:
     def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
         """IMU sample: f_b [m/s^2], omega_b [rad/s] at t_ns."""
         if self.ahrs.q is not None:
-            dt = (t_ns - self.ahrs.t_ns) * 1e-9
-            self.gsf.accumulate(quat_to_dcm(self.ahrs.q), f_b, dt)
-        self.ahrs.process_imu(t_ns, f_b, omega_b)
+            self.gsf.dt_acc += (t_ns - self.ahrs.t_ns) * 1e-9
+            self.ahrs.process_imu(t_ns, f_b, omega_b, self.gsf.dv)
+        else:
+            self.ahrs.process_imu(t_ns, f_b, omega_b)
 
     def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: float) -> None:
         """GNSS velocity [m/s, NED] with 1-sigma [m/s]; updates speed correction and the GSF."""

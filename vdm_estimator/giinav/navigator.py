@@ -147,7 +147,7 @@ class GiiNav:
         else:
             if not math.isfinite(row[1:7].sum()):
                 raise ValueError(f"GiiNav.process_imu: non-finite sample at t_ns={t_ns}")
-            self.aligner.process_imu(t_ns, row[1:4].copy(), row[4:7].copy())
+            self.aligner.process_imu(t_ns, row[1:4], row[4:7])
         self._t_ns = t_ns
 
     def process_imu_batch(self, t_ns: npt.NDArray[np.int64], f_b: Arr, omega_b: Arr) -> None:
