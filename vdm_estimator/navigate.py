@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from shared import keys
 from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSample, Message
@@ -57,11 +58,20 @@ def parse_methods(text: str) -> tuple[str, ...]:
     return names
 
 
+#: epochs per preallocated block of the recorder
+_BLOCK = 4096
+
+
 @dataclass
 class _Recorder:
-    """Final (after back-propagation) VDM solution per epoch, and per-step timing."""
+    """Final (after back-propagation) VDM solution per epoch, and per-step timing.
 
-    rows: dict[int, tuple[int, Arr, Arr, int]] = field(default_factory=dict)
+    Epoch rows live in preallocated blocks of :data:`_BLOCK` epochs indexed by the epoch number
+    (a new block when needed), so recording an epoch copies two vectors and allocates nothing;
+    a re-propagated epoch overwrites its row.
+    """
+
+    blocks: list[tuple[Arr, Arr, npt.NDArray[np.int64]]] = field(default_factory=list)
     step_t_ns: list[int] = field(default_factory=list)
     step_epochs: list[int] = field(default_factory=list)
     step_wall_s: list[float] = field(default_factory=list)
@@ -70,7 +80,31 @@ class _Recorder:
 
     def on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         x, P = rm.ekf.x, rm.ekf.P
-        self.rows[k] = (rm.t_ns, x.copy(), np.diag(P).copy(), x.shape[0])
+        b, i = divmod(k, _BLOCK)
+        while b >= len(self.blocks):  # x, diag(P), [t_ns, n_state] (n_state 0: not recorded)
+            self.blocks.append((np.full((_BLOCK, N_PAD_X), np.nan),
+                                np.full((_BLOCK, N_PAD_DX), np.nan),
+                                np.zeros((_BLOCK, 2), np.int64)))  # fmt: skip
+        bx, bp, bt = self.blocks[b]
+        n, m = x.shape[0], P.shape[0]
+        bx[i, :n] = x
+        bp[i, :m] = P.diagonal()
+        if bt[i, 1] > n:  # re-recorded in a smaller layout: clear the old tail
+            bx[i, n:] = np.nan
+            bp[i, m:] = np.nan
+        bt[i, 0], bt[i, 1] = rm.t_ns, n
+
+    def arrays(self) -> tuple[Arr, Arr, npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """Recorded epochs in epoch order: state (K, N_PAD_X), covariance diagonal
+        (K, N_PAD_DX), t_ns (K,), n_state (K,)."""
+        if not self.blocks:
+            e = np.zeros(0, np.int64)
+            return np.zeros((0, N_PAD_X)), np.zeros((0, N_PAD_DX)), e, e
+        tn = np.concatenate([bt for _, _, bt in self.blocks])
+        ks = np.nonzero(tn[:, 1])[0]
+        x = np.concatenate([bx for bx, _, _ in self.blocks])[ks]
+        pd = np.concatenate([bp for _, bp, _ in self.blocks])[ks]
+        return x, pd, tn[ks, 0].copy(), tn[ks, 1].copy()
 
 
 def run_navigation(
@@ -143,17 +177,7 @@ def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
 
 
 def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict[str, Any]:
-    ks = sorted(rec.rows)
-    K = len(ks)
-    x = np.full((K, N_PAD_X), np.nan)
-    pd = np.full((K, N_PAD_DX), np.nan)
-    n_state = np.zeros(K, np.int64)
-    t_ns = np.zeros(K, np.int64)
-    for i, k in enumerate(ks):
-        t, xi, pi, n = rec.rows[k]
-        t_ns[i], n_state[i] = t, n
-        x[i, : xi.shape[0]] = xi
-        pd[i, : pi.shape[0]] = pi
+    x, pd, t_ns, n_state = rec.arrays()
     g = rec.gii
     out: dict[str, Any] = {
         "t_ns": t_ns,

@@ -54,3 +54,37 @@ def test_between_and_drop_older_than() -> None:
 def test_bad_capacity() -> None:
     with pytest.raises(ValueError, match="capacity"):
         RingBuffer(0)
+
+
+def test_random_operations_match_a_sorted_list_model() -> None:
+    # Given random pushes (in order, out of order, duplicates), drops and queries
+    import random
+
+    rng = random.Random(3)
+    cap = 7
+    b: RingBuffer[int] = RingBuffer(cap)
+    model: list[int] = []  # sorted times, value == time
+    for _ in range(3000):
+        op = rng.random()
+        t = rng.randrange(0, 400)
+        if op < 0.6:
+            res = b.push(t, t)
+            if t in model:
+                assert res is Push.DUPLICATE
+            elif len(model) == cap and t < model[0]:
+                assert res is Push.TOO_OLD
+            else:
+                if len(model) == cap:
+                    model.pop(0)
+                assert res is (Push.OK if not model or t > model[-1] else Push.OUT_OF_ORDER)
+                model = sorted(model + [t])
+        elif op < 0.7:
+            assert b.drop_older_than(t) == sum(1 for m in model if m < t)
+            model = [m for m in model if m >= t]
+        # Then every query agrees with the model
+        assert [x for x, _ in b] == model and [v for _, v in b] == model
+        below = [m for m in model if m <= t]
+        assert b.latest_at_or_before(t) == ((below[-1], below[-1]) if below else None)
+        lo = rng.randrange(0, 400)
+        assert [x for x, _ in b.between(lo, lo + 40)] == [m for m in model if lo <= m < lo + 40]
+        assert b.get(t) == (t if t in model else None)

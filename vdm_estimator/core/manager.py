@@ -235,13 +235,14 @@ class ResourceManager:
                 self._back_propagate(self._rollback)
                 self._rollback = None
             n = 0
+            timers = [s.timer for s in self.streams.values()]
             while True:
                 j = self.k + 1
                 t_j = self.t0_ns + j * self.period_ns
                 if t_j > now_ns:
                     break
                 due = t_j + self.period_ns - self._half
-                if any(s.timer.must_wait(due, now_ns) for s in self.streams.values()):
+                if self._must_wait(timers, due, now_ns):
                     break
                 if self._cmd_timer.must_wait(t_j - self.period_ns + 1, now_ns):
                     break
@@ -254,6 +255,13 @@ class ResourceManager:
             if n:
                 self._trim()
             return n
+
+    @staticmethod
+    def _must_wait(timers: list[SensorTimer], due_ns: int, now_ns: int) -> bool:
+        for tm in timers:  # noqa: SIM110 (a plain loop: no generator per epoch)
+            if tm.must_wait(due_ns, now_ns):
+                return True
+        return False
 
     def _command(self, t_ns: int) -> Arr:
         last = self._cmd_vals.latest_at_or_before(t_ns)
@@ -324,10 +332,13 @@ class ResourceManager:
         t_old = self.t_ns - self.retention_ns - 2 * self.period_ns
         for s in self.streams.values():
             s.buffer.drop_older_than(t_old)
-        # keep the command in force at t_old
-        last = self._cmd_vals.latest_at_or_before(t_old)
+        # keep the command in force at t_old (nothing to drop while the second oldest is newer)
+        cmd = self._cmd_vals
+        if len(cmd) < 2 or cmd.t_at(1) > t_old:
+            return
+        last = cmd.latest_at_or_before(t_old)
         if last is not None:
-            self._cmd_vals.drop_older_than(last[0])
+            cmd.drop_older_than(last[0])
 
     # ----------------------------------------------------------------- state reduction
     def schedule_switch(self, at_ns: int, factory: SwitchFactory) -> None:

@@ -71,12 +71,13 @@ class RingBuffer(Generic[T]):
         """Time of the newest sample, or None when empty."""
         return self.t_at(self._n - 1) if self._n else None
 
-    def _lower_bound(self, t_ns: int) -> int:
-        """Logical index of the first sample with time >= t_ns."""
-        lo, hi = 0, self._n
+    def _lower_bound(self, t_ns: int, hi: int | None = None) -> int:
+        """Logical index of the first sample with time >= t_ns (searching ``[0, hi)``)."""
+        t, head, cap = self._t, self._head, self._cap
+        lo, hi = 0, self._n if hi is None else hi
         while lo < hi:
             mid = (lo + hi) // 2
-            if self.t_at(mid) < t_ns:
+            if t[(head + mid) % cap] < t_ns:
                 lo = mid + 1
             else:
                 hi = mid
@@ -89,7 +90,8 @@ class RingBuffer(Generic[T]):
         if the buffer is full and the sample is older than every kept sample, otherwise
         :attr:`Push.OK` (appended) or :attr:`Push.OUT_OF_ORDER` (inserted before newer ones).
         """
-        if self._n == 0 or t_ns > self.t_at(self._n - 1):
+        n = self._n
+        if n == 0 or t_ns > self._t[(self._head + n - 1) % self._cap]:
             self._append(t_ns, value)
             return Push.OK
         pos = self._lower_bound(t_ns)
@@ -112,15 +114,16 @@ class RingBuffer(Generic[T]):
     def _append(self, t_ns: int, value: T) -> None:
         if self._n == self._cap:
             self._drop_front(1)
-        p = self._phys(self._n)
+        p = (self._head + self._n) % self._cap
         self._t[p], self._v[p] = t_ns, value
         self._n += 1
 
     def _drop_front(self, k: int) -> None:
+        v, cap = self._v, self._cap
         for _ in range(k):
-            self._v[self._head] = None
-            self._head = (self._head + 1) % self._cap
-            self._n -= 1
+            v[self._head] = None
+            self._head = (self._head + 1) % cap
+        self._n -= k
 
     def drop_older_than(self, t_ns: int) -> int:
         """Remove samples with time < t_ns; returns how many were removed."""
@@ -141,28 +144,40 @@ class RingBuffer(Generic[T]):
         """Logical index of the newest sample with time < t_ns (-1 if none); checks the two
         newest first (the usual recent query), else binary search."""
         n = self._n
-        if n and self.t_at(n - 1) < t_ns:
-            return n - 1
-        if n > 1 and self.t_at(n - 2) < t_ns:
-            return n - 2
-        return self._lower_bound(t_ns) - 1
+        if n:
+            t, head, cap = self._t, self._head, self._cap
+            if t[(head + n - 1) % cap] < t_ns:
+                return n - 1
+            if n > 1 and t[(head + n - 2) % cap] < t_ns:
+                return n - 2
+            return self._lower_bound(t_ns, n - 2) - 1
+        return -1
 
     def latest_at_or_before(self, t_ns: int) -> tuple[int, T] | None:
         """Newest sample with time <= t_ns as ``(t_ns, value)``, or None."""
         pos = self._last_below(t_ns + 1)
         if pos < 0:
             return None
-        return self.t_at(pos), self.value_at(pos)
+        p = (self._head + pos) % self._cap
+        return self._t[p], self._v[p]  # type: ignore[return-value]
 
     def between(self, t_lo_ns: int, t_hi_ns: int) -> list[tuple[int, T]]:
         """Samples with ``t_lo_ns <= t < t_hi_ns`` in time order."""
-        if self._n == 0 or self.t_at(self._n - 1) < t_lo_ns or self._t[self._head] >= t_hi_ns:
+        n = self._n
+        if n == 0:
+            return []
+        t, v, head, cap = self._t, self._v, self._head, self._cap
+        if t[(head + n - 1) % cap] < t_lo_ns or t[head] >= t_hi_ns:
             return []
         hi = self._last_below(t_hi_ns)
         lo = hi
-        while lo >= 0 and self.t_at(lo) >= t_lo_ns:
+        while lo >= 0 and t[(head + lo) % cap] >= t_lo_ns:
             lo -= 1
-        return [(self.t_at(i), self.value_at(i)) for i in range(lo + 1, hi + 1)]
+        out = []
+        for i in range(lo + 1, hi + 1):
+            p = (head + i) % cap
+            out.append((t[p], v[p]))
+        return out  # type: ignore[return-value]
 
     def __iter__(self) -> Iterator[tuple[int, T]]:
         for i in range(self._n):

@@ -69,8 +69,10 @@ class SensorTimer:
         True when the next sample is due before ``due_before_ns`` and ``now_ns`` is still within
         the waiting time after its due time. Counts a miss once per due time when giving up.
         """
-        exp = self.expected_ns()
-        if exp is None or exp >= due_before_ns:
+        if self.last_t_ns is None:
+            return False
+        exp = self.last_t_ns + self.period_ns
+        if exp >= due_before_ns:
             return False
         if now_ns < exp + self.wait_ns:
             return True
