@@ -14,6 +14,7 @@ import argparse
 import logging
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -64,6 +65,13 @@ class GraphOptions:
     def record(self) -> Path:
         """The recorder's flight log."""
         return self.out_dir / "graph_record.mcap"
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that is free right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
 
 
 def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:

@@ -51,6 +51,7 @@ log = logging.getLogger(__name__)
 GPS_MINUS_UTC_S = 18  # leap seconds since 1980 (valid since 2017)
 STATUS_PERIOD_S = 1.0
 INBOX_SIZE = 100_000
+MAX_BATCH = 200  # items between two flushes at most (see Service.spin)
 _LOG_FIRST_REJECTS = 5
 _LOG_EVERY_REJECT = 1000
 
@@ -167,10 +168,22 @@ class Service:
             return None
         return msg
 
-    def spin(self, handler: Callable[[str, bytes], None], timeout_s: float = 0.1) -> int:
+    def spin(
+        self,
+        handler: Callable[[str, bytes], None],
+        timeout_s: float = 0.1,
+        flush: Callable[[], None] | None = None,
+        max_batch: int = MAX_BATCH,
+    ) -> int:
         """Handle inbox items for up to ``timeout_s`` (returns on the first idle wait); publish
-        status when due. Returns the number of items handled."""
+        status when due. Returns the number of items handled.
+
+        ``flush`` (optional) runs after an item when the inbox is empty, or after ``max_batch``
+        items without one: a service that batches (e.g. steps its filter once per burst of
+        samples) does its heavy work there. Its time is counted in that item's processing time.
+        """
         n = 0
+        batch = 0
         deadline = time.monotonic() + timeout_s
         while not self.stop.is_set():
             wait = deadline - time.monotonic()
@@ -185,20 +198,31 @@ class Service:
             self.counters["received"] += 1
             t0 = time.perf_counter()
             handler(key, payload)
+            batch += 1
+            if flush is not None and (batch >= max_batch or self._inbox.empty()):
+                flush()
+                self.metrics["batch_max"] = max(self.metrics.get("batch_max", 0.0), batch)
+                batch = 0
             self.record_processing(time.perf_counter() - t0)
             n += 1
             if time.monotonic() >= self._next_status:
                 self.publish_status()
+        if flush is not None and batch:
+            flush()  # stopped mid-batch
         if time.monotonic() >= self._next_status:
             self.publish_status()
         return n
 
     def run_forever(
-        self, handler: Callable[[str, bytes], None], tick: Callable[[], None] | None = None
+        self,
+        handler: Callable[[str, bytes], None],
+        tick: Callable[[], None] | None = None,
+        flush: Callable[[], None] | None = None,
     ) -> None:
-        """Spin until the stop event is set, calling ``tick()`` between spins."""
+        """Spin until the stop event is set, calling ``tick()`` between spins (and ``flush``
+        as :meth:`spin` does)."""
         while not self.stop.is_set():
-            self.spin(handler, 0.1)
+            self.spin(handler, 0.1, flush)
             if tick is not None:
                 tick()
 

@@ -17,6 +17,20 @@ def build_parser(p: argparse.ArgumentParser) -> None:
         "--reduce-after", dest="reduce_after", type=float, help="override reduce_after_s [s]"
     )
     p.add_argument(
+        "--latency",
+        choices=("predict", "rollback", "wait"),
+        help="predict (default): each epoch at once from a predicted copy, the filter waits for "
+        "GNSS as offline; rollback: GNSS waits 0, late GNSS back-propagated; wait: the filter's "
+        "epochs only (up to the GNSS wait_s late)",
+    )
+    p.add_argument(
+        "--gnss-wait",
+        dest="gnss_wait_s",
+        type=float,
+        help="override the GNSS timers' waiting time [s] (default: the platform config's; "
+        "0 with --latency rollback)",
+    )
+    p.add_argument(
         "--no-replay-topic",
         dest="replay_topic",
         action="store_const",

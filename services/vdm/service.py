@@ -9,10 +9,22 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   ``cmd/reduce_state`` (any payload: switch to the reduced layout now);
 - the filter's clock is flight time: the newest stamp of the zero-latency streams (IMU, baro,
   airspeed, rpm), so the result does not depend on the replay speed;
-- every epoch the filter completes is published on ``nav/vdm`` (a ``NavSolution``: state,
-  1-sigma of the pos/vel/att error blocks, ``n_state``, ``mode`` = ``full``/``reduced``);
-  epochs recomputed by back-propagation go to ``nav/vdm/replay`` (the final solution of an
-  epoch is its last sample on either key).
+- latency (option ``latency``, :mod:`services.vdm.output`): ``predict`` (default) publishes
+  every epoch on ``nav/vdm`` as soon as the zero-latency streams reach it, from a copy of the
+  filter predicted ahead (:mod:`services.vdm.predictor`), while the filter itself waits for
+  GNSS as in the offline runner and sends its final epochs to ``nav/vdm/replay``;
+  ``rollback`` sets the GNSS timers' waiting time to 0 (a modified copy of the typed config;
+  ``gnss_wait_s`` overrides it): the filter passes epochs at once and the core back-propagates
+  each late GNSS sample; ``wait``: only the filter's epochs (up to ``wait_s`` late);
+- samples are pushed as they are decoded and the filter is stepped once per burst (when the
+  inbox is empty, or every ``MAX_BATCH`` samples): a service that falls behind then pushes the
+  late GNSS samples before their epochs run, and does not back-propagate them; a GNSS sample
+  whose epoch has passed is back-propagated right after the next epoch is published (pos and
+  vel together), in the gap before the following IMU sample;
+- every epoch goes once on ``nav/vdm`` (a ``NavSolution``: state, 1-sigma of the pos/vel/att
+  error blocks, ``n_state``, ``mode`` = ``full``/``reduced``), predicted or the filter's;
+  the filter's epochs that were predicted first, and epochs recomputed by back-propagation,
+  go to ``nav/vdm/replay`` (the final solution of an epoch is its last sample on either key).
 """
 
 from __future__ import annotations
@@ -20,17 +32,25 @@ from __future__ import annotations
 import logging
 import time
 from collections import deque
-from typing import Any
 
 import numpy as np
 import zenoh
 
 from services.vdm.handover import Item, initial_state, split_at_handover
+from services.vdm.output import (
+    DEFAULT_LATENCY,
+    GNSS_STREAMS,
+    LATENCY_MODES,
+    nav_solution,
+    with_gnss_wait,
+)
+from services.vdm.predictor import Predictor
 from shared import keys
-from shared.messages import ControlCommand, Message, NavSolution, Status
+from shared.messages import ControlCommand, Message, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
+from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.manager import ResourceManager
 from vdm_estimator.core.vdm import build_vdm, reduce_now
 from vdm_estimator.navigate import STREAMS
@@ -41,26 +61,7 @@ NAV_VDM_REPLAY = keys.NAV_VDM_REPLAY
 CLOCK_STREAMS = (keys.IMU, keys.BARO, keys.AIRSPEED, keys.RPM)
 PENDING_MAX = 200_000  # samples kept before the hand-over (~10 min of a 100 Hz IMU graph)
 INIT_QUERY_PERIOD_S = 1.0
-
-
-def nav_solution(rm: ResourceManager, k: int, source: str) -> NavSolution:
-    """The filter's state at epoch ``k`` as a :class:`NavSolution` (1-sigma of the error-state
-    blocks pos [m NED], vel [m/s], att [rad])."""
-    pl = rm.ekf.platform
-    lay = pl.layout  # type: ignore[attr-defined]
-    x, sd = rm.ekf.x, np.sqrt(np.diag(rm.ekf.P))
-    wind = x[lay.sx("wind")] if "wind" in lay.state_blocks else np.zeros(3)
-    return NavSolution(
-        t_ns=rm.t0_ns + k * rm.period_ns, source=source, lla=_v(x[lay.sx("pos")]),
-        v_n=_v(x[lay.sx("vel")]), q_nb=_v(x[lay.sx("quat")]),
-        sigma_pos_ned=_v(sd[lay.sdx("pos")]), sigma_vel_n=_v(sd[lay.sdx("vel")]),
-        sigma_att=_v(sd[lay.sdx("att")]), wind_n=_v(wind), n_state=int(x.shape[0]),
-        mode="reduced" if getattr(pl, "reduced", False) else "full",
-    )  # fmt: skip
-
-
-def _v(a: np.ndarray) -> Any:
-    return tuple(float(v) for v in a)
+HOLD_MAX_S = 0.05  # a late GNSS sample waits at most this long [s wall] for the next epoch
 
 
 class VdmService(Service):
@@ -68,7 +69,14 @@ class VdmService(Service):
 
     def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
         super().__init__(session, config)
-        self.cfg: PlatformConfig = load_platform_config(str(config.get("platform", "tp2")))
+        cfg = load_platform_config(str(config.get("platform", "tp2")))
+        self.latency = str(config.get("latency", DEFAULT_LATENCY))
+        if self.latency not in LATENCY_MODES:
+            raise ValueError(f"vdm: latency must be one of {LATENCY_MODES}, got {self.latency!r}")
+        wait = config.get("gnss_wait_s", 0.0 if self.latency == "rollback" else None)
+        self.cfg: PlatformConfig = with_gnss_wait(cfg, None if wait is None else float(wait))
+        self.pred: Predictor | None = None
+        self.published_k = -1  # newest epoch published on nav/vdm
         ra = config.get("reduce_after")
         self.reduce_after: float | None = None if ra is None else float(ra)
         self.replay_topic = bool(config.get("replay_topic", True))
@@ -77,8 +85,10 @@ class VdmService(Service):
         self.pending: deque[Item] = deque(maxlen=PENDING_MAX)
         self.now_ns = 0
         self._next_query = 0.0
+        self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
+        self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
-                     "reduce_cmds", "n_state", "rollbacks"):  # fmt: skip
+                     "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
             self.counters[name] = 0
         for suffix in (*STREAMS, keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
             self.subscribe(suffix)
@@ -128,19 +138,24 @@ class VdmService(Service):
                        self.reduce_after)  # fmt: skip
         rm.on_epoch = self._on_epoch
         self.rm = rm
+        self.pred = Predictor(rm) if self.latency == "predict" else None
         self.pending.clear()
         self.metrics["build_s"] = time.perf_counter() - t
         log.info("VDM filter built in %.2f s; feeding %d kept samples", time.perf_counter() - t,
                  len(ho.after))  # fmt: skip
         for suffix, msg in ho.after:
             self.feed(suffix, msg)
+        self.flush()
 
     def feed(self, suffix: str, msg: Message) -> None:
-        """Push one sample into the resource manager and step it (as the offline runner)."""
+        """Push one sample into the resource manager (:meth:`flush` steps it)."""
         rm = self.rm
         assert rm is not None
         if isinstance(msg, ControlCommand):
-            rm.push_command(msg.t_ns, np.array(msg.u, dtype=np.float64))
+            u = np.array(msg.u, dtype=np.float64)
+            rm.push_command(msg.t_ns, u)
+            if self.pred is not None:
+                self.pred.add_command(msg.t_ns, u)
             return  # commands never complete an epoch alone
         if suffix not in STREAMS:
             return
@@ -152,25 +167,82 @@ class VdmService(Service):
                 self.count("rejected")
                 log.warning("vdm: rejected %s: %s", suffix, exc)
                 return
-            rm.push_measurement(name, msg.t_ns, z, R)
+            if name in GNSS_STREAMS:
+                self.held.append((name, msg.t_ns, z, R))
+            else:
+                rm.push_measurement(name, msg.t_ns, z, R)
+                if self.pred is not None:
+                    self.pred.add_measurement(name, msg.t_ns, z, R)
         if suffix in CLOCK_STREAMS:
             self.now_ns = max(self.now_ns, msg.t_ns)
-        rm.step(self.now_ns)
+
+    def flush(self) -> None:
+        """After a burst of samples: advance the filter to the flight clock.
+
+        GNSS samples are pushed first if their epoch is still ahead (fused in the first pass,
+        no back-propagation); late ones are pushed after an epoch has been published, so their
+        back-propagation runs in the gap before the next IMU sample rather than delaying it."""
+        rm = self.rm
+        if rm is None:
+            return
+        late = []
+        for item in self.held:
+            if rm.epoch_of(item[1]) > rm.k:
+                rm.push_measurement(*item)
+            else:
+                late.append(item)
+        self.held = late
+        if rm.step(self.now_ns) and late:
+            self.push_held()
+        if self.pred is not None:
+            newest = (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
+            self.pred.run(newest, self._on_predicted)
+
+    def push_held(self) -> None:
+        """Push the held (late) GNSS samples and back-propagate them now."""
+        rm = self.rm
+        if rm is not None and self.held:
+            for item in self.held:
+                rm.push_measurement(*item)
+            self.held = []
+            self._held_since = None
+            rm.step(self.now_ns)
 
     def _on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
-        sol = nav_solution(rm, k, self.name)
-        if replay:
+        """The filter completed epoch ``k``: on ``nav/vdm`` if no prediction of it went out
+        there, else (and for back-propagated epochs) on ``nav/vdm/replay``."""
+        sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name)
+        if not replay:
+            self.counters["epochs"] += 1
+        if replay or k <= self.published_k:
             self.counters["replayed"] += 1
             if self.replay_topic:
                 self.publish(NAV_VDM_REPLAY, sol)
             return
-        self.counters["epochs"] += 1
         self.publish(keys.NAV_VDM, sol)
+        self.published_k = k
         self.counters["published"] += 1
+
+    def _on_predicted(self, k: int, ekf: EKF) -> None:
+        """A predicted epoch ahead of the filter: on ``nav/vdm`` at once."""
+        if k <= self.published_k:
+            return
+        rm = self.rm
+        assert rm is not None
+        self.publish(keys.NAV_VDM, nav_solution(ekf, rm.t0_ns + k * rm.period_ns, self.name))
+        self.published_k = k
+        self.counters["published"] += 1
+        self.counters["predicted"] += 1
 
     # ---- init query, status ------------------------------------------------------------------
     def tick(self) -> None:
-        """Between spins: ask GiiNav's queryable for the initial state until it is known."""
+        """Between spins: late GNSS samples held for more than ``HOLD_MAX_S`` are pushed (no
+        epoch followed them); GiiNav's queryable is asked for the initial state until known."""
+        if self.held:
+            now = time.monotonic()
+            self._held_since = self._held_since or now
+            if now - self._held_since >= HOLD_MAX_S:
+                self.push_held()
         if self.init is not None or time.monotonic() < self._next_query:
             return
         self._next_query = time.monotonic() + INIT_QUERY_PERIOD_S
@@ -203,4 +275,4 @@ def _matches_stream(suffix: str, msg: Message) -> bool:
 def run(config: ServiceConfig, session: zenoh.Session) -> None:
     """Run the VDM estimator until the stop event."""
     with VdmService(session, config) as svc:
-        svc.run_forever(svc.handle, svc.tick)
+        svc.run_forever(svc.handle, svc.tick, svc.flush)

@@ -99,6 +99,8 @@ def _assert_equals_offline(flight: Path, vdm: list) -> None:  # type: ignore[typ
     # offline runner's (GiiNav sees IMU and GNSS interleaved differently over Zenoh), and the VDM
     # then coasts through the 20 s outage from that slightly different state. Measured spread
     # over repeated runs: 0.24-1.7 m on an idle machine, 3.3 m under a load of 6 on 2 cores.
+    print(f"graph vs offline: hand-over {(int(t[0]) - int(raw['t_ns'][0])) / 1e6:+.0f} ms, "
+          f"median {np.median(err):.3f} m, max {max(err):.3f} m")
     assert max(err) < 6.0, max(err)
 
 
