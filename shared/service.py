@@ -25,7 +25,7 @@ import queue
 import signal
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any, Self
 
@@ -151,6 +151,32 @@ class Service:
                 counters["dropped"] += 1
 
         self._subs.append(self.session.declare_subscriber(self.key(suffix), on_sample))
+
+    def subscribe_ordered(self, prefix: str, suffixes: Iterable[str]) -> None:
+        """Subscribe to several keys under ``prefix`` through ONE subscriber on
+        ``vdmnav/<vehicle>/<prefix>/**`` whose callback keeps only ``suffixes``.
+
+        Use it for streams whose relative order matters: measured here, samples of separate
+        subscribers reach the inbox in a varying order (each subscriber's callback runs on its
+        own), while one subscriber delivers a publisher's samples in publish order."""
+        want = frozenset(suffixes)
+        bad = [s for s in want if not s.startswith(prefix + "/")]
+        if bad:
+            raise ValueError(f"{self.name}: {bad} are not under {prefix!r}")
+        inbox = self._inbox
+        counters = self.counters
+        cut = len(self.key(""))
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            key = str(sample.key_expr)
+            if key[cut:] not in want:
+                return
+            try:
+                inbox.put_nowait((key, sample.payload.to_bytes()))
+            except queue.Full:
+                counters["dropped"] += 1
+
+        self._subs.append(self.session.declare_subscriber(self.key(prefix + "/**"), on_sample))
 
     def decode(
         self, payload: bytes, where: str, cls: type[Message] | None = None

@@ -87,8 +87,7 @@ class GiiNavService(Service):
         for name in ("imu", "gnss_pos", "gnss_vel", "airspeed", "published"):
             self.counters[name] = 0
         self._init_q = session.declare_queryable(self.key(INIT_SUFFIX), self._on_init_query)
-        for suffix in SUBSCRIBED:
-            self.subscribe(suffix)
+        self.subscribe_ordered("sensor", SUBSCRIBED)  # one subscriber: publish order kept
 
     def handle(self, key: str, payload: bytes) -> None:
         """Inbox handler: decode, apply to GiiNav, publish the solution / initial state."""

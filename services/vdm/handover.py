@@ -46,22 +46,32 @@ def initial_state(m: VdmInit) -> VdmInitialState:
 def split_at_handover(items: Sequence[Item], t_ns: int) -> Handover:
     """Split kept samples (arrival order) at the last IMU sample stamped ``<= t_ns``.
 
-    Returns the last command, gyro sample and airspeed up to and including it and the samples
-    after it (all of them if there is no such IMU sample)."""
+    Returns what the offline runner had seen when GiiNav's rule held right after the IMU sample
+    stamped ``t_ns``, chosen by stamp (commands arrive from another process, so their arrival
+    order relative to the sensors varies): the last command stamped ``<= t_ns``, the gyro of
+    the cut IMU sample, the last airspeed stamped ``< t_ns``; and the samples after the cut in
+    arrival order (all of them if there is no such IMU sample)."""
     cut = -1
     for i in range(len(items) - 1, -1, -1):
         m = items[i][1]
         if isinstance(m, ImuSample) and m.t_ns <= t_ns:
             cut = i
             break
-    u0: np.ndarray | None = None
-    omega: np.ndarray | None = None
-    tas: float | None = None
-    for _, m in items[: cut + 1]:
-        if isinstance(m, ControlCommand):
-            u0 = np.array(m.u, dtype=np.float64)
-        elif isinstance(m, ImuSample):
-            omega = np.array(m.omega_b)
-        elif isinstance(m, Airspeed):
-            tas = m.tas_mps
-    return Handover(u0, omega, tas, list(items[cut + 1 :]))
+    u0 = _latest(items, ControlCommand, t_ns)
+    tas = _latest(items, Airspeed, t_ns - 1)
+    imu = items[cut][1] if cut >= 0 else None
+    return Handover(
+        None if not isinstance(u0, ControlCommand) else np.array(u0.u, dtype=np.float64),
+        np.array(imu.omega_b) if isinstance(imu, ImuSample) else None,
+        tas.tas_mps if isinstance(tas, Airspeed) else None,
+        list(items[cut + 1 :]),
+    )
+
+
+def _latest(items: Sequence[Item], cls: type[Message], t_max_ns: int) -> Message | None:
+    """The sample of type ``cls`` with the largest stamp ``<= t_max_ns`` (None if none)."""
+    best: Message | None = None
+    for _, m in items:
+        if isinstance(m, cls) and m.t_ns <= t_max_ns and (best is None or m.t_ns >= best.t_ns):
+            best = m
+    return best

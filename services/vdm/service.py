@@ -90,7 +90,8 @@ class VdmService(Service):
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
             self.counters[name] = 0
-        for suffix in (*STREAMS, keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
+        self.subscribe_ordered("sensor", STREAMS)  # one subscriber: publish order kept
+        for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
             self.subscribe(suffix)
 
     # ---- inbox ---------------------------------------------------------------------------

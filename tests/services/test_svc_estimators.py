@@ -1,8 +1,7 @@
 """The whole graph (``services.up``) on a short simulated flight: GiiNav hands over to the VDM
 estimator, an outage is put on ``cmd/gnss_outage``, corrupt samples are injected, every process
-exits 0, and the VDM solution equals the offline runner's within 3 m (measured: median 3 cm,
-max 0.25-1.7 m: the hand-over epoch varies by up to 80 ms between runs; the graph's clock
-is the newest sensor stamp, the runner's the log arrival time)."""
+exits 0, the hand-over epoch is the offline runner's and the VDM solution equals the offline
+runner's within 6 m (see ``_assert_equals_offline``)."""
 
 from __future__ import annotations
 
@@ -90,17 +89,21 @@ def _assert_equals_offline(flight: Path, vdm: list) -> None:  # type: ignore[typ
     raw = run_navigation(f.messages(), load_platform_config("tp2"), [span])
     t = np.array([m.t_ns for m in vdm])
     common, i, j = np.intersect1d(raw["t_ns"], t, return_indices=True)
-    assert abs(int(raw["t_ns"][0]) - int(t[0])) <= 200_000_000  # hand-over epoch, see report
+    assert int(raw["t_ns"][0]) == int(t[0])  # the same hand-over epoch as offline
     assert len(common) >= len(t) - 30
     ref = raw["lla"][i[0]]
     err = [np.linalg.norm(lla_to_ned(raw["lla"][a], ref) - lla_to_ned(np.array(vdm[b].lla), ref))
            for a, b in zip(i, j, strict=True)]  # fmt: skip
-    # Stated tolerance: the graph hands over to the VDM at an epoch up to 200 ms away from the
-    # offline runner's (GiiNav sees IMU and GNSS interleaved differently over Zenoh), and the VDM
-    # then coasts through the 20 s outage from that slightly different state. Measured spread
-    # over repeated runs: 0.24-1.7 m on an idle machine, 3.3 m under a load of 6 on 2 cores.
-    print(f"graph vs offline: hand-over {(int(t[0]) - int(raw['t_ns'][0])) / 1e6:+.0f} ms, "
-          f"median {np.median(err):.3f} m, max {max(err):.3f} m")
+    # Stated tolerance: the hand-over is the offline runner's (GiiNav receives the sensors in
+    # publish order through one subscriber), but commands reach the VDM from another subscriber
+    # in a varying order, so some are late and back-propagated; back-propagation is not
+    # result-neutral in the core (state outside x/P, e.g. the tracked mean wind, is not
+    # restored), and the VDM then coasts through the outage from a slightly different state.
+    # Measured (5 s outage): median 6-8 cm, max 0.46-2.9 m over 4 runs at a load of 5-10.
+    print(
+        f"graph vs offline: hand-over {(int(t[0]) - int(raw['t_ns'][0])) / 1e6:+.0f} ms, "
+        f"median {np.median(err):.3f} m, max {max(err):.3f} m"
+    )
     assert max(err) < 6.0, max(err)
 
 
