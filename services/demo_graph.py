@@ -80,6 +80,15 @@ class NavCollector:
         return np.array(out)
 
 
+def drop_line(dropped: dict[str, int]) -> str:
+    """The demo's line on lost samples (inbox overflow counted by each service)."""
+    lost = {n: c for n, c in dropped.items() if c != 0}
+    if not lost:
+        return f"graph: no sample dropped ({', '.join(sorted(dropped))} report 0)"
+    what = ", ".join(f"{n} {c}" if c >= 0 else f"{n} no status" for n, c in sorted(lost.items()))
+    return f"graph: SAMPLES DROPPED ({what}): the table is not the offline result; lower --speed"
+
+
 def arrays(sols: list[NavSolution], vdm: bool) -> dict[str, np.ndarray]:
     """Solution-file arrays of NavSolutions (``docs/solution-format.md``)."""
     sig = [(*s.sigma_pos_ned, *s.sigma_vel_n, *s.sigma_att) if vdm else s.sigma_pos_ned
@@ -139,10 +148,13 @@ def run_graph_demo(
                 injected = True
         g.wait_replay(stop)
         col.drain()
+        dropped = g.dropped()
         codes = g.stop()
     col.drain()
     meta = {"flight": str(flight), "scenario": info.scenario, "platform": info.platform,
-            "t0_ns": info.t0_ns, "outages": [[outage_at_s, outage_s]]}  # fmt: skip
+            "t0_ns": info.t0_ns, "outages": [[outage_at_s, outage_s]],
+            "graph_speed": speed, "graph_dropped": dropped}  # fmt: skip
+    print(drop_line(dropped), flush=True)
     sol = Solution(meta)
     vdm, gii = col.final_vdm(), [m for m, _ in col.rows[keys.NAV_GIINAV]]
     if vdm:
@@ -153,7 +165,7 @@ def run_graph_demo(
         _add_dead_reckoning(sol, flight, info.platform, outage_at_s, outage_s)
     path = Path(out_dir) / "graph_solution.npz"
     sol.save(path)
-    return {"rrd": o.rrd, "solution": path, "record": o.record, "codes": codes,
+    return {"rrd": o.rrd, "solution": path, "record": o.record, "codes": codes, "dropped": dropped,
             "latency_ms": col.latency_ms(), "collector": col}  # fmt: skip
 
 

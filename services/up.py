@@ -34,6 +34,8 @@ REPO = Path(__file__).resolve().parents[1]
 #: services started before ingest (their liveliness tokens are awaited)
 PEERS = ("recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
 ESTIMATORS = ("giinav", "vdm")
+#: services whose inbox ``wait_replay`` waits to be drained
+DRAINED = ("giinav", "vdm", "gcs_bridge", "recorder")
 
 
 @dataclass
@@ -157,7 +159,8 @@ class Graph:
         return None
 
     def wait_replay(self, stop: threading.Event | None = None, timeout_s: float = 600) -> bool:
-        """Wait for ingest to finish its replay, then for the estimators to drain their inbox."""
+        """Wait for ingest to finish its replay, then for the estimators, the GCS bridge and
+        the recorder to drain their inbox."""
         p = self.procs["ingest"]
         end = time.monotonic() + timeout_s
         while p.poll() is None and time.monotonic() < end:
@@ -169,12 +172,23 @@ class Graph:
         while idle < 3 and time.monotonic() < end and not (stop is not None and stop.is_set()):
             time.sleep(0.5)
             now = {}
-            for n in ESTIMATORS:
+            for n in DRAINED:
+                if n not in self.procs:
+                    continue
                 st = self.status(n)
                 now[n] = -1 if st is None or st.metrics.get("inbox", 1) else st.counters["received"]
             idle = idle + 1 if now == last and -1 not in now.values() else 0
             last = now
         return idle >= 3
+
+    def dropped(self) -> dict[str, int]:
+        """The ``dropped`` counter (inbox overflow) of every running service (-1: no status)."""
+        out = {}
+        for name in self.procs:
+            if name != "router" and self.procs[name].poll() is None:
+                st = self.status(name)
+                out[name] = -1 if st is None else int(st.counters.get("dropped", 0))
+        return out
 
     def stop(self, timeout_s: float = 10.0) -> dict[str, int]:
         """SIGTERM every process in reverse start order; returns their exit codes."""

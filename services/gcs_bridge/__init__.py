@@ -17,6 +17,12 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--web", action="store_true", default=None, help="also serve the web viewer")
     p.add_argument("--frame", choices=("ned", "enu"), help="local frame (default ned)")
     p.add_argument(
+        "--log-rate",
+        dest="log_rate_hz",
+        type=float,
+        help="log each source to rerun at most this often per flight second (default 10; 0: all)",
+    )
+    p.add_argument(
         "--qgc", metavar="URL", help="MAVLink to QGroundControl, e.g. udpout:127.0.0.1:14550"
     )
     p.add_argument("--qgc-sysid", dest="qgc_sysid", type=int, help="system id of the VDM vehicle")

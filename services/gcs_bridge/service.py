@@ -1,7 +1,11 @@
 """GCS bridge (ground side): navigation solutions and reference into rerun, optionally QGC.
 
 Subscribes ``nav/vdm``, ``nav/giinav``, ``reference/truth``, ``reference/gnss/pos`` and
-``cmd/gnss_outage``. See :mod:`services.gcs_bridge.rerun_log` for the entities and
+``cmd/gnss_outage``. Each source is logged at most ``log_rate_hz`` times per flight second
+(default 10: rerun logging costs ~0.5 ms a sample, a 100 Hz solution at 8x replay would not
+keep up); counters ``decimated`` (not logged) and ``unmatched`` (solutions no reference
+covered) next to the base ``dropped`` (inbox overflow). See :mod:`services.gcs_bridge.rerun_log`
+for the entities and
 :mod:`services.gcs_bridge.qgc` for the MAVLink side.
 """
 
@@ -22,6 +26,7 @@ from shared.service import Service, ServiceConfig
 log = logging.getLogger(__name__)
 
 NAV_SOURCES = {keys.NAV_VDM: "vdm", keys.NAV_GIINAV: "giinav"}
+DEFAULT_LOG_RATE_HZ = 10.0  # rerun logs per source per flight second (a display, not a log)
 SUBSCRIBED = (*NAV_SOURCES, keys.REFERENCE_TRUTH, keys.REFERENCE_GNSS_POS, keys.CMD_GNSS_OUTAGE)
 
 
@@ -38,9 +43,22 @@ class GcsBridge(Service):
         self.ref = ReferenceTrack()
         self.tracks = {name: SolutionTrack() for name in NAV_SOURCES.values()}
         self.t0_ns: int | None = None
+        rate = float(config.get("log_rate_hz", DEFAULT_LOG_RATE_HZ))
+        self.min_dt_ns = round(1e9 / rate) if rate > 0 else 0
+        self._last_ns: dict[str, int] = {}
         for suffix in SUBSCRIBED:
             self.subscribe(suffix)
-        self.counters.update(logged=0, reference=0)
+        self.counters.update(logged=0, reference=0, decimated=0, unmatched=0)
+
+    def due(self, source: str, t_ns: int) -> bool:
+        """Whether a sample of ``source`` stamped ``t_ns`` is logged (at most ``log_rate_hz``
+        per flight second per source); counts ``decimated`` otherwise."""
+        last = self._last_ns.get(source)
+        if last is not None and 0 <= t_ns - last < self.min_dt_ns:
+            self.counters["decimated"] += 1
+            return False
+        self._last_ns[source] = t_ns
+        return True
 
     def _t(self, t_ns: int) -> float:
         return 0.0 if self.t0_ns is None else (t_ns - self.t0_ns) * 1e-9
@@ -56,7 +74,7 @@ class GcsBridge(Service):
         elif isinstance(msg, Reference):
             self.on_reference(msg)
         elif isinstance(msg, GnssPos):
-            if self.ref.origin is not None:
+            if self.ref.origin is not None and self.due("gnss", msg.t_ns):
                 p = to_frame(self._ned(msg.lla), self.frame)
                 self.out.position("gnss", self._t(msg.t_ns), p)
         elif isinstance(msg, GnssOutageCommand):
@@ -80,17 +98,20 @@ class GcsBridge(Service):
             self.t0_ns = msg.t_ns
         p = self.ref.add(msg.t_ns, np.asarray(msg.lla, dtype=float))
         self.counters["reference"] += 1
-        self.out.position("reference", self._t(msg.t_ns), to_frame(p, self.frame))
+        if self.due("reference", msg.t_ns):
+            self.out.position("reference", self._t(msg.t_ns), to_frame(p, self.frame))
         for name, track in self.tracks.items():
             self._log_errors(name, track.flush(self.ref))
 
     def on_nav(self, name: str, msg: NavSolution) -> None:
         """Queue a solution; log the ones with a reference; forward VDM to QGC."""
+        if name == "vdm" and self.qgc is not None:
+            self.qgc.send_solution(msg)
+        if not self.due(name, msg.t_ns):
+            return
         sig = float(np.hypot(msg.sigma_pos_ned[0], msg.sigma_pos_ned[1]))
         errors = self.tracks[name].add(msg.t_ns, np.asarray(msg.lla, dtype=float), self.ref, sig)
         self._log_errors(name, errors)
-        if name == "vdm" and self.qgc is not None:
-            self.qgc.send_solution(msg)
 
     def _log_errors(self, name: str, errors: list[Any]) -> None:
         for e in errors:
@@ -99,7 +120,7 @@ class GcsBridge(Service):
             self.out.scalar(f"error/{name}/horizontal", t, e.horizontal_m)
             self.out.scalar(f"error/{name}/sigma_h", t, e.sigma_h_m)
             self.counters["logged"] += 1
-        self.counters["dropped"] = sum(t.dropped for t in self.tracks.values())
+        self.counters["unmatched"] = sum(t.dropped for t in self.tracks.values())
 
     def tick(self) -> None:
         """Between spins: QGC traffic (heartbeats, incoming commands)."""

@@ -90,7 +90,8 @@ class VdmService(Service):
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
             self.counters[name] = 0
-        self.subscribe_ordered("sensor", STREAMS)  # one subscriber: publish order kept
+        self.streams = used_streams(self.cfg)
+        self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
         for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
             self.subscribe(suffix)
 
@@ -266,6 +267,13 @@ class VdmService(Service):
             self.counters["rollbacks"] = int(rm.n_rollbacks)
         self.metrics["pending"] = float(len(getattr(self, "pending", ())))
         return super().status()
+
+
+def used_streams(cfg: PlatformConfig) -> tuple[str, ...]:
+    """Sensor keys the service needs: the fused streams, the IMU (clock, hand-over) and the
+    airspeed (hand-over); unfused baro / rpm are not subscribed (they cost decode time)."""
+    names = {n for n, c in cfg.sensors.items() if c.enabled} | {"imu", "airspeed"}
+    return tuple(k for k, n in STREAMS.items() if n in names)
 
 
 def _matches_stream(suffix: str, msg: Message) -> bool:
