@@ -35,7 +35,7 @@ REPO = Path(__file__).resolve().parents[1]
 PEERS = ("recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
 ESTIMATORS = ("giinav", "vdm")
 #: services whose inbox ``wait_replay`` waits to be drained
-DRAINED = ("giinav", "vdm", "gcs_bridge", "recorder")
+DRAINED = ("giinav", "vdm", "gcs_bridge")  # (the recorder counts status samples: never idle)
 
 
 @dataclass
@@ -159,8 +159,8 @@ class Graph:
         return None
 
     def wait_replay(self, stop: threading.Event | None = None, timeout_s: float = 600) -> bool:
-        """Wait for ingest to finish its replay, then for the estimators, the GCS bridge and
-        the recorder to drain their inbox."""
+        """Wait for ingest to finish its replay, then for the estimators and the GCS bridge to
+        drain their inbox."""
         p = self.procs["ingest"]
         end = time.monotonic() + timeout_s
         while p.poll() is None and time.monotonic() < end:
@@ -176,7 +176,8 @@ class Graph:
                 if n not in self.procs:
                     continue
                 st = self.status(n)
-                now[n] = -1 if st is None or st.metrics.get("inbox", 1) else st.counters["received"]
+                busy = st is None or st.metrics.get("inbox", 1) or st.metrics.get("pending", 0)
+                now[n] = -1 if st is None or busy else st.counters["received"]
             idle = idle + 1 if now == last and -1 not in now.values() else 0
             last = now
         return idle >= 3
