@@ -13,3 +13,8 @@ time_sync:
   forget: 0.9995
 recorder:
   log_time: arrival
+vdm:
+  platform: tp2
+  latency: predict     # nav/vdm at once (predicted ahead); final epochs on nav/vdm/replay
+gcs_bridge:
+  log_rate_hz: 10      # rerun points per source per flight second
