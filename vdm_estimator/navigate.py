@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -122,7 +122,7 @@ def run_navigation(
     rec = _Recorder()
     rm: ResourceManager | None = None
     u_last: Arr | None = None
-    omega_last: Arr | None = None
+    omega_last: Sequence[float] | None = None
     tas_last: float | None = None
     t_wall0 = time.perf_counter()
     now = 0
@@ -136,7 +136,7 @@ def run_navigation(
         elif suffix in STREAMS:
             _giinav(gii, msg, rec)
             if isinstance(msg, ImuSample):
-                omega_last = np.array(msg.omega_b)
+                omega_last = msg.omega_b  # to an array at the hand-over
             if isinstance(msg, Airspeed):
                 tas_last = msg.tas_mps
             if rm is not None and STREAMS[suffix] in rm.streams:
@@ -144,7 +144,8 @@ def run_navigation(
                 rm.push_measurement(STREAMS[suffix], msg.t_ns, z, R)
         if rm is None and u_last is not None and gii.aligned and gii.ready_for_vdm():
             init = gii.initial_state_for_vdm()
-            rm = build_vdm(cfg, init, u_last, omega_last, tas_last, vdm_sensors, reduce_after_s)
+            w_last = None if omega_last is None else np.array(omega_last)
+            rm = build_vdm(cfg, init, u_last, w_last, tas_last, vdm_sensors, reduce_after_s)
             rm.on_epoch = rec.on_epoch
         if rm is not None and suffix in STREAMS:  # commands never complete an epoch alone
             t = time.perf_counter()
@@ -162,7 +163,7 @@ def run_navigation(
 def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
     if isinstance(msg, ImuSample):
         if msg.t_ns > gii._t_ns:  # GiiNav requires increasing IMU time
-            gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
+            gii.process_imu(msg.t_ns, msg.f_b, msg.omega_b)  # type: ignore[arg-type]
             rec.n_imu += 1
             if gii.aligned and rec.n_imu % GIINAV_RECORD_EVERY == 0:
                 s = gii.solution()

@@ -174,3 +174,20 @@ def normalise_quat(x: Arr, q0: int) -> None:  # pragma: no cover - compiled
     n = np.sqrt(x[q0] ** 2 + x[q0 + 1] ** 2 + x[q0 + 2] ** 2 + x[q0 + 3] ** 2)
     for i in range(4):
         x[q0 + i] /= n
+
+
+@numba.njit(cache=True)
+def save_if_finite(x: Arr, P: Arr, x_good: Arr, P_good: Arr) -> bool:  # pragma: no cover
+    """The numerical guard's check and save in one call: if ``x`` and the diagonal of ``P`` are
+    all finite, copy them into ``x_good``, ``P_good`` and return True; else touch nothing and
+    return False. (Same result as ``np.isfinite(x).all() and np.isfinite(np.diag(P)).all()``
+    followed by the two copies, without the temporaries.)"""
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    for i in range(P.shape[0]):
+        if not np.isfinite(P[i, i]):
+            return False
+    x_good[:] = x
+    P_good[:, :] = P
+    return True

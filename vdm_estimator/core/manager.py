@@ -136,6 +136,8 @@ class ResourceManager:
             )
         self._cmd_timer = self._timer(COMMANDS, commands)
         self._cmd_vals: RingBuffer[Arr] = RingBuffer(capacity)
+        self._cmd_pushes = 0  # invalidates the cache of _command
+        self._cmd_cache: tuple[int, int, Arr] | None = None
         self._rebind(ekf.platform)
         self._rollback: int | None = None
         self.n_rollbacks = 0
@@ -195,6 +197,7 @@ class ResourceManager:
             # a command at t_c is first used by the prediction that starts at the epoch >= t_c
             e = max(0, -((self.t0_ns - t_ns) // self.period_ns))  # ceil((t - t0) / period)
             u_arr = np.array(u, dtype=np.float64)
+            self._cmd_pushes += 1
             # no prediction has used it yet when e == k: only e < k needs back-propagation
             return self._accept(self._cmd_timer, self._cmd_vals, t_ns, e, u_arr, late_if_before=1)
 
@@ -235,6 +238,8 @@ class ResourceManager:
                 self._back_propagate(self._rollback)
                 self._rollback = None
             n = 0
+            if self.t0_ns + (self.k + 1) * self.period_ns > now_ns:
+                return 0  # next epoch not reached (the usual case between IMU samples)
             timers = [s.timer for s in self.streams.values()]
             while True:
                 j = self.k + 1
@@ -264,8 +269,15 @@ class ResourceManager:
         return False
 
     def _command(self, t_ns: int) -> Arr:
+        """Command in force at ``t_ns``; the last lookup is cached until the next command push
+        (each epoch asks twice for the same time: its update and the next prediction)."""
+        c = self._cmd_cache
+        if c is not None and c[0] == t_ns and c[1] == self._cmd_pushes:
+            return c[2]
         last = self._cmd_vals.latest_at_or_before(t_ns)
-        return self.u0 if last is None else last[1]
+        u = self.u0 if last is None else last[1]
+        self._cmd_cache = (t_ns, self._cmd_pushes, u)
+        return u
 
     def _epoch(self, j: int, replay: bool) -> None:
         ekf = self.ekf

@@ -131,7 +131,8 @@ class InsEkf:
         dt = (t_ns - self.t_ns) * 1e-9
         if not 0.0 < dt < 1.0:
             raise ValueError(f"InsEkf.predict: IMU time step {dt} s at t_ns={t_ns} not in (0, 1)")
-        self.flush()
+        if self._pending:
+            self.flush()
         row[0] = dt
         step = kern.propagate_k(self.x, self.phi, row[None, :], self._tau_a, self._tau_g, True)
         if not math.isfinite(step):
