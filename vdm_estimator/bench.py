@@ -6,10 +6,14 @@ Prints one JSON object (issue 3, section 7)::
      "full": {"n_state": 47, "predict_ms": {"median", "p99"}, "update_imu_ms": {..},
               "update_gnss_ms": {..}},
      "reduced": {"n_state": 26, ...},
-     "switch_ms": {"median", "p99"}, "offline_realtime_factor": ..}
+     "switch_ms": {"median", "p99"}, "offline_realtime_factor": ..,
+     "offline_realtime_factor_runs": [..], "offline_cpu_factor": ..}
 
 GNSS = position and velocity updates together. States come from a synthetic flight
 (:mod:`vdm_estimator.core.synthetic`); updates are forced (no gate) so every call does the work.
+The offline factors replay the whole synthetic flight (GiiNav + VDM, 100 Hz IMU) several times:
+``offline_realtime_factor`` is flight seconds per wall second of the best run (each run is in
+``offline_realtime_factor_runs``), ``offline_cpu_factor`` per CPU second of the process.
 """
 
 from __future__ import annotations
@@ -115,7 +119,11 @@ def _replay(rm: ResourceManager, fl: SyntheticFlight, t_end_ns: int) -> None:
 
 
 def bench(
-    cfg: PlatformConfig, n: int = 300, n_switch: int = 5, flight_s: float = 120.0
+    cfg: PlatformConfig,
+    n: int = 300,
+    n_switch: int = 5,
+    flight_s: float = 120.0,
+    n_offline: int = 3,
 ) -> dict[str, Any]:
     """Run the benchmark; returns the JSON-ready dict."""
     full = load_platform(cfg)
@@ -135,10 +143,27 @@ def bench(
         rm.switch_now(factory)
         sw.append(rm.switch_log[-1][1])
     out["switch_ms"] = _stats(sw)
-    t = time.perf_counter()
-    run_navigation(fl.messages, cfg, [], reduce_after_s=flight_s / 2)
-    out["offline_realtime_factor"] = round(flight_s / (time.perf_counter() - t), 1)
+    out.update(_offline(cfg, fl, flight_s, n_offline))
     return out
+
+
+def _offline(
+    cfg: PlatformConfig, fl: SyntheticFlight, flight_s: float, runs: int
+) -> dict[str, Any]:
+    """Whole-flight replay (GiiNav + VDM, reduction half way) ``runs`` times: flight seconds per
+    wall second (best run: other jobs on a shared machine only ever slow a run down; every run
+    is listed) and per CPU second of this process (one core)."""
+    walls, cpus = [], []
+    for _ in range(max(runs, 1)):
+        t, c = time.perf_counter(), time.process_time()
+        run_navigation(fl.messages, cfg, [], reduce_after_s=flight_s / 2)
+        walls.append(time.perf_counter() - t)
+        cpus.append(time.process_time() - c)
+    return {
+        "offline_realtime_factor": round(flight_s / min(walls), 1),
+        "offline_realtime_factor_runs": [round(flight_s / w, 1) for w in walls],
+        "offline_cpu_factor": round(flight_s / min(cpus), 1),
+    }
 
 
 def add_parser(subparsers: Any) -> None:
@@ -148,12 +173,18 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--config", default="tp2", help="platform config (name or path)")
     p.add_argument("-n", type=int, default=300, help="samples per timing")
     p.add_argument("--flight-s", type=float, default=120.0, help="synthetic flight length [s]")
+    p.add_argument("--offline-runs", type=int, default=3, help="whole-flight replays (best kept)")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``vdmnav bench``."""
-    res = bench(load_platform_config(args.config), n=args.n, flight_s=args.flight_s)
+    res = bench(
+        load_platform_config(args.config),
+        n=args.n,
+        flight_s=args.flight_s,
+        n_offline=getattr(args, "offline_runs", 3),
+    )
     if args.json:
         print(json.dumps(res))
     else:
