@@ -136,13 +136,16 @@ def identify(
     use_prior: bool = True,
     nuisance: bool = True,
     sigma_floor: float = 0.2,
+    air: str = "accelerometer",
 ) -> Identification:
     """Identify the coefficients of ``cfg``'s platform kind and the wind from a flight.
 
     With ``use_prior`` the config's a-priori coefficients (value, sigma) act as a Gaussian
     prior (placeholders of a config without coefficients never do).  With ``nuisance`` the
     terms the VDM lacks are fitted alongside (coefficients comparable with the airframe's
-    true derivatives); without, the coefficients are the VDM's best predictor on its own."""
+    true derivatives); without, the coefficients are the VDM's best predictor on its own.
+    ``air``: the moment equations' air data (``accelerometer``, ``segment`` or ``reference``,
+    :func:`vdm_estimator.identify.solver.fit`)."""
     model = model_for(cfg.kind)
     if not nuisance:
         model = dataclasses.replace(model, nuisance={g: () for g in model.nuisance})
@@ -158,7 +161,9 @@ def identify(
     prior = {
         c.name: (c.value, c.sigma) for c in cfg.coefficients if c.name not in skip and c.sigma > 0
     }
-    res = fit(s, cfg, model, wind_segment_s=wind_segment_s, prior=prior if use_prior else None)
+    res = fit(
+        s, cfg, model, wind_segment_s=wind_segment_s, prior=prior if use_prior else None, air=air
+    )
     reps = coefficient_reports(res, cfg, rel_limit)
     label = Path(fi.label).name
     return Identification(

@@ -50,6 +50,11 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         "--nav-source", choices=("auto", "reference", "giinav"), default="auto",
         help="velocity/attitude source: the log's reference, GiiNav INS/GNSS, or auto",
     )  # fmt: skip
+    p.add_argument(
+        "--air-data", choices=("accelerometer", "segment", "reference"), default="accelerometer",
+        help="moment air data: gust-resolving wind from the force equation (default), the "
+        "segment wind, or the log's reference wind (simulator logs)",
+    )  # fmt: skip
     p.add_argument("--no-prior", action="store_true", help="ignore the config's a-priori values")
     p.add_argument(
         "--sigma-floor", type=float, default=0.2,
@@ -69,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
             fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,
             wind_segment_s=args.wind_segment, actuator_source=args.actuators,
             nuisance=not args.no_nuisance, use_prior=not args.no_prior,
-            sigma_floor=args.sigma_floor,
+            sigma_floor=args.sigma_floor, air=args.air_data,
         )  # fmt: skip
     except IdentificationError as exc:
         print(f"vdmnav identify: error: {exc}", file=sys.stderr)

@@ -76,6 +76,12 @@ def load_flight(
     raw = log.info.extra.get("vdm_truth_coefficients")
     if raw:
         truth = {str(k): float(v) for k, v in json.loads(raw).items()}
+    tas_t = tas = None
+    tas_sigma = 0.5
+    if keys.AIRSPEED in have and log.count(keys.AIRSPEED) > 1:
+        air = log.arrays(keys.AIRSPEED)
+        tas_t, tas = _sec(air["t_ns"], t0), np.asarray(air["tas_mps"], float)
+        tas_sigma = float(np.median(air["sigma_mps"]))
     dt = np.asarray(imu["dt_s"], float)
     return FlightInputs(
         t_imu=_sec(imu["t_ns"], t0), f_imu=f_imu, w_imu=w_imu, nav_t=nav_t,
@@ -83,5 +89,5 @@ def load_flight(
         u=np.asarray(cc["u"], float),
         gnss_t=gnss_t, imu_dt=float(np.median(dt)) if dt.size else 0.0, act_ref=act_ref,
         wind_ref=None if wind_ref is None else np.asarray(wind_ref, float), nav_source=source,
-        truth=truth, label=str(path),
+        truth=truth, label=str(path), tas_t=tas_t, tas=tas, tas_sigma=tas_sigma,
     )  # fmt: skip

@@ -52,6 +52,9 @@ class FlightInputs:
     act_ref: Arr | None = None  #: (M, n_act) reference actuator states at nav_t
     wind_ref: Arr | None = None  #: (M, 3) reference wind at nav_t [m/s]
     nav_source: str = "reference"
+    tas_t: Arr | None = None  #: (P,) pitot sample times [s]
+    tas: Arr | None = None  #: (P,) pitot true airspeed along body x [m/s]
+    tas_sigma: float = 0.5  #: pitot white noise 1-sigma [m/s]
     truth: dict[str, float] = field(default_factory=dict)
     label: str = "<memory>"
 
@@ -69,6 +72,8 @@ class Samples:
     f_b: Arr
     act: Arr
     wind_ref: Arr | None
+    tas: Arr | None = None  #: (N,) pitot airspeed [m/s] (NaN where none), or None
+    tas_sigma: float = 0.5
 
 
 def quat_to_dcm_many(q: Arr) -> Arr:
@@ -159,6 +164,9 @@ def prepare(
     k = slice(w // 2, t.size - w // 2, step)  # drop the filter's edge samples
     tk = t[k]
     wind = None if fi.wind_ref is None else _interp(tk, fi.nav_t, fi.wind_ref)
+    tas = None
+    if fi.tas is not None and fi.tas_t is not None and fi.tas.size > 1:
+        tas = np.interp(tk, fi.tas_t, fi.tas, left=np.nan, right=np.nan)
     return Samples(
         t=tk,
         v_n=_interp(tk, fi.nav_t, fi.v_n),
@@ -168,4 +176,6 @@ def prepare(
         f_b=f_b[k],
         act=act[k],
         wind_ref=wind,
+        tas=tas,
+        tas_sigma=fi.tas_sigma,
     )

@@ -170,11 +170,19 @@ Builder = Callable[[AirData, Arr, Arr, Geometry], dict[str, Arr]]
 #: correlations a flight's manoeuvres create.  Reported, never written as coefficients.
 #: Names: ``<group>:<term>``, term in ``one`` (constant, N or N m), ``wx``/``wy``/``wz``
 #: (non-dimensional rates), ``da``/``de``/``dr`` (surfaces), moments scaled like eq. (13)-(15).
+#: ``Q0``/``Q1``/``Q2``: the propeller's reaction torque ``rho n^2 D^5 (C_Q0 + C_Q1 J + C_Q2
+#: J^2)`` on the roll axis [N m] (varies with throttle and airspeed; a constant cannot hold it).
+#: The force terms (lift from elevator and pitch rate, C_L_de / C_L_q; side force from rudder,
+#: roll and yaw rate, C_Y_dr / C_Y_p / C_Y_r) matter most with a gust-resolving wind: without
+#: them that wind absorbs them and biases the lift and side-force slopes.
 TP2_NUISANCE: dict[str, tuple[str, ...]] = {
-    "force": ("Fy:one",), "Mx": ("Mx:one", "Mx:dr"), "My": (), "Mz": ("Mz:one", "Mz:wx", "Mz:da"),
+    "force": ("Fy:one", "Fz:de", "Fz:wy", "Fy:dr", "Fy:wx", "Fy:wz"),
+    "Mx": ("Mx:one", "Mx:dr", "Mx:Q0", "Mx:Q1", "Mx:Q2"),
+    "My": (), "Mz": ("Mz:one", "Mz:wx", "Mz:da"),
 }  # fmt: skip
 DELTA_NUISANCE: dict[str, tuple[str, ...]] = {
-    "force": (), "Mx": ("Mx:wx", "Mx:wz"), "My": ("My:wy",), "Mz": ("Mz:one", "Mz:wz", "Mz:wx"),
+    "force": (), "Mx": ("Mx:wx", "Mx:wz", "Mx:Q0", "Mx:Q1", "Mx:Q2"),
+    "My": ("My:wy",), "Mz": ("Mz:one", "Mz:wz", "Mz:wx"),
 }  # fmt: skip
 
 
@@ -187,6 +195,10 @@ def _surfaces(kind: str, act: Arr) -> dict[str, Arr]:
 def nuisance_column(name: str, kind: str, ad: AirData, omega: Arr, act: Arr, g: Geometry) -> Arr:
     """One nuisance column (``group:term``); force columns are (3N,) in body y (``Fy``)."""
     grp, term = name.split(":")
+    if term in ("Q0", "Q1", "Q2"):  # propeller torque rho n^2 D^5 C_Q(J), like eq. (9) [N m]
+        n = act[:, 0]
+        cols = (g.D**2 * n * n, g.D * ad.V * n, ad.V * ad.V)
+        return g.rho * g.D**3 * cols[int(term[1])]
     if term == "one":
         base = np.ones_like(ad.V)
     elif term in ("wx", "wy", "wz"):

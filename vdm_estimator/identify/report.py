@@ -15,7 +15,19 @@ import numpy as np
 import yaml
 
 from vdm_estimator.config import PlatformConfig
+from vdm_estimator.identify.airdata import MIN_RELIABILITY
 from vdm_estimator.identify.solver import FitResult
+
+#: Coefficients that scale with an angle whose inertial estimate turbulence corrupts: the force
+#: slope (attenuated, errors in variables) and the moment derivatives the accelerometer air data
+#: measure relative to it.
+ANGLE_DEPENDENT: dict[str, tuple[str, ...]] = {
+    "alpha": ("C_Fz_alpha", "C_My_alpha", "C_Fz1", "C_Fz0", "C_My1", "C_My0"),
+    "beta": ("C_Fy1", "C_Fy_beta", "C_Mx_beta", "C_Mz_beta"),
+}
+#: in turbulence, an equation explaining less determines none of its coefficients (in calm
+#: air a low explained variance is a small signal, which the sigmas already reflect)
+MIN_EXPLAINED = 0.5
 
 HINTS: dict[str, str] = {
     "C_FT": "throttle steps in level flight at several airspeeds (separates thrust from drag)",
@@ -57,6 +69,7 @@ class CoefReport:
     prior_sigma: float
     rel_sigma: float
     determined: bool
+    reason: str = ""  #: why not determined (empty when determined)
 
 
 def coefficient_reports(
@@ -67,6 +80,18 @@ def coefficient_reports(
     prior = {c.name: c for c in cfg.coefficients if c.name not in placeholders}
     out = []
     sigmas = res.sigmas()
+    turb = {
+        n
+        for angle, names in ANGLE_DEPENDENT.items()
+        if angle in res.turbulent_angles
+        for n in names
+    }
+    poor = {  # in turbulence a poorly explained equation is errors-in-variables limited
+        n
+        for g in res.groups.values()
+        if res.turbulent_angles and g.explained < MIN_EXPLAINED
+        for n in g.names
+    }
     for name, value in res.values().items():
         if name.startswith("nuis:"):
             continue
@@ -76,8 +101,16 @@ def coefficient_reports(
         has_prior = bool(np.isfinite(ps) and ps > 0)
         scale = max(abs(value), abs(pv) if has_prior else 0.0, ps if has_prior else 0.0, 1e-6)
         rel = sigma / scale
-        ok = rel <= rel_limit and not (has_prior and sigma > 0.5 * ps)
-        out.append(CoefReport(name, value, sigma, pv, ps, rel, bool(ok)))
+        reason = ""
+        if rel > rel_limit:
+            reason = f"sigma {rel:.2f} of its magnitude"
+        elif has_prior and sigma > 0.5 * ps:
+            reason = "the flight did not halve the a-priori sigma"
+        elif name in poor:
+            reason = f"turbulence: its equation explains < {MIN_EXPLAINED:.0%} of the variance"
+        elif name in turb:
+            reason = "turbulence: the flight's angle excitation is mostly gust"
+        out.append(CoefReport(name, value, sigma, pv, ps, rel, not reason, reason))
     return out
 
 
@@ -96,6 +129,16 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
             f"wind segment {k} [{res.seg_edges[k]:.1f}, {res.seg_edges[k + 1]:.1f}] s: "
             f"N {w[0]:.2f}+-{s[0]:.2f}  E {w[1]:.2f}+-{s[1]:.2f}  D {w[2]:.2f}+-{s[2]:.2f} m/s"
         )
+    lines.append(f"moment air data: {res.air_data}")
+    if res.reliability is not None:
+        rel = ", ".join(f"{k} {max(v, 0.0):.2f}" for k, v in res.reliability.items())
+        lines.append(
+            f"non-gust fraction of the inertial angles' variance: {rel}; mostly gust (below "
+            f"{MIN_RELIABILITY:.1f} before holding, the force slopes are attenuated): "
+            f"{', '.join(res.turbulent_angles) or 'none'}"
+        )
+    if res.slope_from_prior:
+        lines.append(f"held at the a-priori value (turbulence): {', '.join(res.slope_from_prior)}")
     poor = [g.group for g in res.groups.values() if g.explained < 0.5]
     if poor:
         lines.append(
@@ -122,7 +165,7 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
     if bad:
         lines.append("not determined by this flight; fly:")
         for r in bad:
-            lines.append(f"  {r.name}: {manoeuvre_hint(r.name)}")
+            lines.append(f"  {r.name} ({r.reason}): {manoeuvre_hint(r.name)}")
     return "\n".join(lines)
 
 

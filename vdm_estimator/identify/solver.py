@@ -20,11 +20,19 @@ import numpy.typing as npt
 from scipy.optimize import least_squares
 
 from vdm_estimator.config import PlatformConfig
-from vdm_estimator.identify.preprocess import Samples
+from vdm_estimator.identify.airdata import MIN_RELIABILITY, fine_wind, reliability
+from vdm_estimator.identify.preprocess import IdentificationError, Samples
 from vdm_estimator.identify.regressors import GROUPS, Geometry, PlatformModel, air_data
 
 Arr = npt.NDArray[np.float64]
 IntArr = npt.NDArray[np.intp]
+#: Force slopes per angle (their estimates are errors-in-variables attenuated in turbulence).
+SLOPES: dict[str, tuple[str, ...]] = {"alpha": ("C_Fz_alpha",), "beta": ("C_Fy1", "C_Fy_beta")}
+#: Relative 1-sigma floor of coefficients fitted with accelerometer air data: the remaining
+#: angle errors (~0.004 rad alpha, ~0.006 rad beta in simulated light turbulence) attenuate
+#: the rate derivatives by 0-14 % consistently over the flight, which neither the formal sigma
+#: nor the block jackknife sees.
+AIR_DATA_REL_SIGMA = 0.05
 HUBER_K = 3.0  # only gross outliers: manoeuvre transients carry larger model error, not blunders
 
 
@@ -54,6 +62,11 @@ class FitResult:
     wind_sigma: Arr
     seg_edges: Arr
     n_samples: int
+    air_data: str = "segment wind"  #: moment air data: segment wind / accelerometer / reference
+    reliability: dict[str, float] | None = None  #: non-gust fraction of alpha / beta variance
+    slope_from_prior: tuple[str, ...] = ()  #: force columns held (prior / zero: turbulence)
+    turbulent_angles: tuple[str, ...] = ()  #: angles whose inertial estimate is mostly gust
+    segment_explained: dict[str, float] | None = None  #: explained variance, segment air data
 
     def values(self) -> dict[str, float]:
         return {
@@ -240,13 +253,18 @@ def fit(
     outer: int = 3,
     vertical_wind: bool = False,
     prior: dict[str, tuple[float, float]] | None = None,
+    air: str = "accelerometer",
 ) -> FitResult:
     """Estimate all coefficients and the segment winds from aligned samples.
 
     The vertical wind is held at zero unless ``vertical_wind`` (a constant vertical wind
     trades against the angle of attack and is rarely determined).  ``prior`` maps coefficient
     names to a-priori (value, 1-sigma): a Gaussian prior (MAP estimate); columns without one
-    are estimated from the data alone."""
+    are estimated from the data alone.
+
+    ``air`` selects the moment equations' air data: ``segment`` (the segment wind),
+    ``accelerometer`` (a gust-resolving wind from the force equation, :mod:`.airdata`) or
+    ``reference`` (the log's reference wind: every group refitted with it)."""
     priors = make_priors(model, prior)
     geo = geometry(cfg)
     y = targets(s, cfg)
@@ -260,15 +278,107 @@ def fit(
         sol = least_squares(_vp_residual, W[:, :nc].ravel(), args=(ctx,), x_scale=1.0)
         W[:, :nc] = sol.x.reshape(-1, nc)
         thetas, st = _refit(blocks_for_wind(s, W, seg, model, geo), y, priors)
-    return _finish(s, seg, edges, W, model, geo, y, thetas, st, nc)
+    if air == "segment":
+        return _finish(s, seg, edges, W, model, geo, y, thetas, st, nc)
+    return _fine_air(s, seg, edges, W, model, geo, y, thetas, st, nc, air)
+
+
+def _explained(y: Arr, r: Arr) -> float:
+    """Explained variance ``1 - SSR / SST`` (nan without variance)."""
+    sst = float(np.sum((y - np.mean(y)) ** 2))
+    return 1.0 - float(np.sum(r * r)) / sst if sst > 0 else float("nan")
+
+
+def _held_slopes(
+    model: PlatformModel, priors: dict[str, Prior], rel: dict[str, float]
+) -> list[int]:
+    """Force columns to hold when an angle's inertial estimate is mostly gust: its slopes (at
+    their a-priori value; only when the config has one) and the same body axis's nuisance
+    rate / control terms (at zero: estimated with gust-corrupted angles they absorb the gust
+    response and would bias the accelerometer angle, hence the moment rate derivatives)."""
+    cols = model.columns("force")
+    _, sig = priors["force"]
+    out: list[int] = []
+    for angle, names in SLOPES.items():
+        if rel[angle] >= MIN_RELIABILITY:
+            continue
+        slopes = [cols.index(n) for n in names if n in cols]
+        if not any(np.isfinite(sig[k]) for k in slopes):
+            continue
+        axis = "nuis:Fz:" if angle == "alpha" else "nuis:Fy:"
+        out += [k for k in slopes if np.isfinite(sig[k])]
+        out += [k for k, n in enumerate(cols) if n.startswith(axis) and not n.endswith(":one")]
+    return out
+
+
+def _fine_air(
+    s: Samples, seg: IntArr, edges: Arr, W: Arr, model: PlatformModel, geo: Geometry,
+    y: dict[str, Arr], thetas: dict[str, Arr], st: _State, nc: int, air: str,
+) -> FitResult:  # fmt: skip
+    """Refit with gust-resolving air data (the moments; with a reference wind, all groups)."""
+    rel, held = None, []
+    turbulent: tuple[str, ...] = ()
+    if air == "reference":
+        if s.wind_ref is None:
+            raise IdentificationError("--air-data reference: the flight has no reference wind")
+        wind = s.wind_ref
+    elif air == "accelerometer":
+        F_b = y["force"].reshape(-1, 3)
+        wind, src = fine_wind(s, W[seg], model, geo, thetas["force"], F_b)
+        rel = reliability(s, W[seg], wind, seg, geo)
+        turbulent = tuple(a for a in SLOPES if rel[a] < MIN_RELIABILITY)
+        held = _held_slopes(model, st.priors, rel)
+        if held:  # refit the force equation with those columns held (moved to the target)
+            mu, _ = st.priors["force"]
+            mu = np.where(np.isfinite(mu), mu, 0.0)
+            A = blocks_for_wind(s, W, seg, model, geo)["force"]
+            free = np.setdiff1d(np.arange(A.shape[1]), held)
+            pm, ps = st.priors["force"]
+            yh = y["force"] - A[:, held] @ mu[held]
+            th, _, _ = huber_irls(A[:, free], yh, (pm[free], ps[free]))
+            theta_inv = mu.copy()  # for the inversion only: the report keeps the force fit
+            theta_inv[free] = th
+            wind, src = fine_wind(s, W[seg], model, geo, theta_inv, F_b)
+            rel = reliability(s, W[seg], wind, seg, geo)
+        air = f"accelerometer (airspeed: {src})"
+    else:
+        raise IdentificationError(f"unknown air-data source {air!r}")
+    blocks = model.design(
+        air_data(np.einsum("nji,nj->ni", s.R_nb, s.v_n - wind), geo.rho), s.omega, s.act, geo
+    )
+    seg_blocks = blocks_for_wind(s, W, seg, model, geo)
+    seg_ev = {g: _explained(y[g], y[g] - seg_blocks[g] @ thetas[g]) for g in GROUPS}
+    fixed, used = {}, {}
+    for grp in GROUPS if air == "reference" else GROUPS[1:]:
+        th, w, sc = huber_irls(blocks[grp], y[grp], st.priors[grp])
+        # Keep the segment-wind fit when it explains the equation better (calm air, or an
+        # accelerometer air data worse than the inertial one): the regressors' errors show
+        # up as residual.
+        if air == "reference" or sc < st.scales[grp]:
+            thetas[grp], st.weights[grp], st.scales[grp] = th, w, sc
+            fixed[grp], used[grp] = blocks[grp], air
+        else:
+            used[grp] = "segment wind"
+    res = _finish(s, seg, edges, W, model, geo, y, thetas, st, nc, fixed)
+    if air != "reference":
+        for grp in fixed:  # air-data error floor (see AIR_DATA_REL_SIGMA)
+            g = res.groups[grp]
+            g.sigmas = np.maximum(g.sigmas, AIR_DATA_REL_SIGMA * np.abs(g.values))
+    res.air_data, res.reliability = ", ".join(f"{g} {a}" for g, a in used.items()), rel
+    res.slope_from_prior = tuple(model.columns("force")[k] for k in held)
+    res.turbulent_angles, res.segment_explained = turbulent, seg_ev
+    return res
 
 
 def _finish(
     s: Samples, seg: IntArr, edges: Arr, W: Arr, model: PlatformModel, geo: Geometry,
     y: dict[str, Arr], thetas: dict[str, Arr], st: _State, nc: int,
+    fixed: dict[str, Arr] | None = None,
 ) -> FitResult:  # fmt: skip
-    """Joint covariance of (coefficients, wind) and the per-group statistics."""
-    blocks = blocks_for_wind(s, W, seg, model, geo)
+    """Joint covariance of (coefficients, wind) and the per-group statistics.  ``fixed``: design
+    blocks of groups fitted with gust-resolving air data (no segment-wind columns)."""
+    fixed = fixed or {}
+    blocks = {**blocks_for_wind(s, W, seg, model, geo), **fixed}
     n_th = sum(blocks[g].shape[1] for g in GROUPS)
     wcols = [k for k in range(W.size) if k % 3 < nc]
     n_w = len(wcols)
@@ -290,6 +400,8 @@ def _finish(
         Wp[k] += eps
         bp = blocks_for_wind(s, Wp.reshape(-1, 3), seg, model, geo)
         for grp, J, _ in rows:
+            if grp in fixed:
+                continue
             J[:, n_th + j] = (bp[grp] @ thetas[grp] - blocks[grp] @ thetas[grp]) / eps
     Jw = np.vstack([J * (sw * np.sqrt(1.0 / infl[g]))[:, None] for g, J, sw in rows])
     col = 0
