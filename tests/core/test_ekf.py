@@ -44,3 +44,18 @@ def test_gate_and_size_errors() -> None:
     assert np.all(ekf.x == 0.0)
     with pytest.raises(ValueError, match="covariance has shape"):
         EKF(ToyPlatform(), np.zeros(3), np.eye(2))
+
+
+def test_recovery_inflation_decorrelates_and_survives_absurd_innovations() -> None:
+    # Given a correlated covariance
+    P0 = np.array([[4.0, 0.5, 0.0], [0.5, 1.0, 0.0], [0.0, 0.0, 0.01]])
+    ekf = EKF(ToyPlatform(), np.zeros(3), P0.copy())
+    # When element 0 is inflated for an innovation of 3
+    ekf.inflate_for(np.array([0]), np.array([3.0]))
+    # Then it is decorrelated and its variance grows by 3^2
+    assert ekf.P[0, 1] == 0.0 and ekf.P[1, 0] == 0.0
+    assert ekf.P[0, 0] == pytest.approx(4.0 + 9.0)
+    # And a diverged (huge or non-finite) innovation inflates by a bounded amount, no overflow
+    for y in (1e200, np.inf, np.nan):
+        ekf.inflate_for(np.array([1]), np.array([y]))
+        assert np.isfinite(ekf.P[1, 1]) and ekf.P[1, 1] > 1e11

@@ -10,6 +10,7 @@ the correction onto the nominal state and quaternion renormalisation.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,9 @@ from vdm_estimator.core.kernels import (
     rk4_stage,
 )
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
+
+#: largest innovation magnitude the recovery inflation uses (units of the sensor, m or m/s)
+MAX_INFLATE = 1.0e6
 
 
 @dataclass(frozen=True)
@@ -121,9 +125,13 @@ class EKF:
     def inflate_for(self, idx: Arr, y: Arr) -> None:
         """Recovery (``docs/estimator.md``): decorrelate the error-state elements ``idx`` from
         the rest and add ``max |y|^2`` to their variances, so that the next forced update of the
-        sensor observing them moves them (close) to its measurement; ``y`` is its innovation."""
+        sensor observing them moves them (close) to its measurement; ``y`` is its innovation.
+        A non-finite or absurd innovation (beyond ``MAX_INFLATE``, the state has diverged) inflates
+        by ``MAX_INFLATE`` only; the non-finite guard handles the rest."""
         ii = np.asarray(idx, dtype=np.int64)
+        m = float(np.max(np.abs(y))) if len(y) else 0.0
+        m = m if math.isfinite(m) and m < MAX_INFLATE else MAX_INFLATE
         keep = np.diag(self.P)[ii].copy()
         self.P[ii, :] = 0.0
         self.P[:, ii] = 0.0
-        self.P[ii, ii] = keep + float(np.max(np.abs(y))) ** 2
+        self.P[ii, ii] = keep + m * m
