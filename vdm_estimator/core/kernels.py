@@ -52,8 +52,8 @@ def joseph_update(
         return False, nis
     # K = B S^-1 with B = P H^T, by the Cholesky factor: K^T = S^-1 B^T
     Kt = np.empty((m, n))
+    v = np.empty(m)
     for c in range(n):
-        v = np.empty(m)
         for i in range(m):  # forward: L v = B[c]
             acc = PHt[c, i]
             for k in range(i):
