@@ -74,3 +74,9 @@ def test_bad_window(text: str) -> None:
 def test_window_parsing() -> None:
     assert parse_window("10:") == (10.0, float("inf"))
     assert parse_window(None) is None
+
+
+def test_reference_air_data_without_reference_wind() -> None:
+    fi = dataclasses.replace(flight("tp2"), wind_ref=None)
+    with pytest.raises(IdentificationError, match="no reference wind"):
+        identify(fi, config("tp2"), air="reference")

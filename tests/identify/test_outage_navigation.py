@@ -9,11 +9,12 @@ error RMS over the outage is compared with the simulator's truth.
 Status: NOT MET, limited by the filter.  Measured (seed 0): identified 57 m, reference 90 m,
 100 %-off 34 m; with a 6-min calibration / 5-min outage variant: identified 37 m, reference
 40 m, 100 %-off 55 m; with the gust-resolving identification and the filter of 2026-12-14:
-identified 82 m, reference 69 m, 100 %-off 59 m (seed 1: 99 m, 63 m, 103 m).  The doubled coefficients (50 % sigma) are
-adapted in flight by the full-state filter and twice navigated better than the configuration's
-own reference values: a single outage's error is dominated by that adaptation, not by the
-starting values.  Marked xfail (not strict) and run only with ``VDMNAV_OUTAGE_TEST=1``
-(about 60 s idle, 4 min on a loaded machine); ``VDMNAV_OUTAGE_SEED`` picks the seed (0)."""
+identified 82 m, reference 69 m, 100 %-off 59 m (seed 1: 99 m, 63 m, 103 m).  The doubled
+coefficients (50 % sigma) are adapted in flight by the full-state filter and twice navigated
+better than the configuration's own reference values: a single outage's error is dominated
+by that adaptation, not by the starting values.  Marked xfail (not strict) and run only with
+``VDMNAV_OUTAGE_TEST=1`` (about 60 s idle, 4 min on a loaded machine);
+``VDMNAV_OUTAGE_SEED`` picks the seed (0)."""
 
 from __future__ import annotations
 
