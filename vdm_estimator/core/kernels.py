@@ -97,20 +97,30 @@ def covariance_predict(P: Arr, F: Arr, G: Arr, qc: Arr, dt: float) -> None:  # p
     """
     n = P.shape[0]
     nw = G.shape[1]
+    # row-sparse structure of F: the F^2 term costs O(nnz(F) x row nnz), and every element of
+    # Phi is summed in the same order (k ascending) as by dense loops over F
+    fcols = np.empty((n, n), dtype=np.int64)
+    fcnt = np.zeros(n, dtype=np.int64)
+    for k in range(n):
+        c = 0
+        for j in range(n):
+            if F[k, j] != 0.0:
+                fcols[k, c] = j
+                c += 1
+        fcnt[k] = c
     Phi = np.zeros((n, n))
     for i in range(n):
-        for k in range(n):
+        for a in range(fcnt[i]):
+            k = fcols[i, a]
             fik = F[i, k]
-            if fik != 0.0:
-                Phi[i, k] += fik * dt
-                for j in range(n):
-                    fkj = F[k, j]
-                    if fkj != 0.0:
-                        Phi[i, j] += 0.5 * dt * dt * fik * fkj
+            Phi[i, k] += fik * dt
+            for b in range(fcnt[k]):
+                j = fcols[k, b]
+                Phi[i, j] += 0.5 * dt * dt * fik * F[k, j]
         Phi[i, i] += 1.0
     # row-sparse structure of Phi
-    cols = np.zeros((n, n), dtype=np.int64)
-    vals = np.zeros((n, n))
+    cols = np.empty((n, n), dtype=np.int64)
+    vals = np.empty((n, n))
     cnt = np.zeros(n, dtype=np.int64)
     for i in range(n):
         c = 0
