@@ -8,6 +8,8 @@ Sources of each block (``docs/estimator.md``):
 - actuators: equilibrium of eq. (5) with the latest commands, ``a = gain u + offset``, sigma 10 %
   of the command range ``|gain|`` (plus the offset for a zero gain);
 - coefficients (full layout): the platform's a-priori values and sigmas;
+- gyro bias: the conventional estimate, its sigma capped at ``filter.init.bias_w_sigma_max``
+  (``platforms/tuning.py``);
 - wind: the conventional filter's wind estimate if it has one; else from an airspeed sample,
   ``w_n = v_n - R_nb [TAS, 0, 0]`` with sigma ``init.wind_sigma``; else zero with that sigma.
 """
@@ -110,4 +112,16 @@ def initial_state(
         if tas is not None:
             x[L.sx("wind")] = np.asarray(nav.v_n) - quat_to_dcm(x[L.sx("quat")]) @ [tas, 0.0, 0.0]
         P[L.sdx("wind"), L.sdx("wind")] = np.eye(3) * wsig * wsig
+    _cap_block(P, L.sdx("bias_w"), platform.tuning.init.bias_w_sigma_max)
     return x, 0.5 * (P + P.T)
+
+
+def _cap_block(P: Arr, block: slice, sigma_max: float) -> None:
+    """Scale the rows and columns of ``block`` so no 1-sigma exceeds ``sigma_max`` (0: no cap);
+    ``D P D`` with a diagonal ``D <= 1`` stays positive definite."""
+    if sigma_max <= 0:
+        return
+    sd = np.sqrt(np.diag(P)[block])
+    scale = np.minimum(1.0, sigma_max / np.maximum(sd, 1e-300))
+    P[block, :] *= scale[:, None]
+    P[:, block] *= scale[None, :]

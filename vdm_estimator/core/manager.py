@@ -18,7 +18,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -129,6 +129,8 @@ class ResourceManager:
             self.retention_ns // self.period_ns + 2, ekf.platform.n_x, ekf.platform.n_dx
         )
         self.history.save(0, ekf.x, ekf.P)
+        #: per saved epoch: the filter's bookkeeping outside x and P (see _aux_snapshot)
+        self._aux: dict[int, tuple[Any, ...]] = {}
         self.streams: dict[str, _Stream] = {}
         for sensor, spec in sensors:
             self.streams[sensor.name] = _Stream(
@@ -286,12 +288,47 @@ class ResourceManager:
         ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
         self.k = j
         self.history.save(j, ekf.x, ekf.P)
+        self._save_aux(j)
+        self._fuse_and_track(j)
+        if self.on_epoch is not None:
+            self.on_epoch(j, self, replay)
+
+    def _fuse_and_track(self, j: int) -> None:
+        ekf = self.ekf
         self._fuse(j)
         track = getattr(ekf.platform, "track_wind_mean", None)
         if track is not None and not ekf.coasting:
             track(ekf.x, self.dt)
-        if self.on_epoch is not None:
-            self.on_epoch(j, self, replay)
+
+    # State outside x and P that an epoch changes (the platform's tracked mean wind, the
+    # aiding and rejection bookkeeping) is saved with each saved state and restored with it, so a
+    # back-propagated epoch recomputes exactly what the on-time run would have.
+    def _aux_snapshot(self) -> tuple[Any, ...]:
+        get = getattr(self.ekf.platform, "aux_state", None)
+        return (
+            None if get is None else get(),
+            self._last_aid_ns,
+            self.ekf.coasting,
+            tuple(s.rejected_since for s in self.streams.values()),
+        )
+
+    def _save_aux(self, j: int) -> None:
+        self._aux[j] = self._aux_snapshot()
+        k_min = self.history.k_min
+        if k_min is not None and len(self._aux) > 2 * (self.k - k_min + 2):
+            for k in [k for k in self._aux if k < k_min]:
+                del self._aux[k]
+
+    def _restore_aux(self, e: int) -> None:
+        snap = self._aux.get(e)
+        if snap is None:
+            return
+        plat, self._last_aid_ns, self.ekf.coasting, rejected = snap
+        put = getattr(self.ekf.platform, "set_aux_state", None)
+        if put is not None and plat is not None:
+            put(plat)
+        for s, r in zip(self.streams.values(), rejected, strict=True):
+            s.rejected_since = r
 
     def _fuse(self, j: int) -> None:
         lo = self.t0_ns + j * self.period_ns - self._half
@@ -331,8 +368,9 @@ class ResourceManager:
         if e > k_now:
             return
         self.history.restore(e, self.ekf.x, self.ekf.P)
+        self._restore_aux(e)
         self.k = e
-        self._fuse(e)
+        self._fuse_and_track(e)
         if self.on_epoch is not None:
             self.on_epoch(e, self, True)
         self.n_rollbacks += 1

@@ -137,6 +137,15 @@ class VdmPlatform:
         self._mean_age = min(self._mean_age + dt, self.tuning.wind.mean_tau_s)
         self.wind_mean += (dt / self._mean_age) * (w - self.wind_mean)
 
+    def aux_state(self) -> tuple[float, float, float]:
+        """Platform state outside ``x`` (tracked mean wind N, E and its age), saved by the
+        resource manager with each saved state so back-propagation restores it."""
+        return (float(self.wind_mean[0]), float(self.wind_mean[1]), self._mean_age)
+
+    def set_aux_state(self, aux: tuple[float, float, float]) -> None:
+        """Restore what :meth:`aux_state` returned."""
+        self.wind_mean[0], self.wind_mean[1], self._mean_age = aux
+
     def _vertical_wind_sigma(self) -> float:
         wm = self.tuning.wind
         if wm.vertical_tau_s > 0:

@@ -19,6 +19,12 @@ key is absent:
   ``coast_after_s`` (without an absolute velocity the gusts cannot be told from model error, so
   only the slow mean wind is let move).
 - ``filter.recovery.*``: the sensor-rejection recovery policy (:class:`RecoveryPolicy`).
+- ``filter.init.bias_w_sigma_max`` [rad/s]: cap on the 1-sigma of the gyro bias handed over by
+  the conventional filter (its rows and columns of the initial covariance are scaled down, which
+  keeps it positive definite); ``0`` or absent: no cap. Why: the VDM's side-force model lacks the
+  control side force of a real airframe, so in long turns the lateral accelerometer keeps
+  pulling the yaw one way and a loose gyro bias integrates that pull (rtf14: 0 -> 60 deg/h
+  against a true 0.8 deg/h).
 """
 
 from __future__ import annotations
@@ -65,11 +71,19 @@ class RecoveryPolicy:
 
 
 @dataclass(frozen=True)
+class InitCaps:
+    """Caps on the initial covariance handed over by the conventional filter (0: none)."""
+
+    bias_w_sigma_max: float = 0.0  # [rad/s]
+
+
+@dataclass(frozen=True)
 class Tuning:
     """All optional estimator tuning of one platform configuration."""
 
     wind: WindModel = WindModel()
     recovery: RecoveryPolicy = RecoveryPolicy()
+    init: InitCaps = InitCaps()
 
 
 def _leaf(node: dict[str, Any], key: str, default: float, where: str) -> float:
@@ -92,6 +106,7 @@ def load_tuning(path: str) -> Tuning:
     filt = doc.get("filter") or {}
     wm = filt.get("wind_model") or {}
     rc = filt.get("recovery") or {}
+    ini = filt.get("init") or {}
     d_w, d_r = WindModel(), RecoveryPolicy()
     wind = WindModel(
         _leaf(wm, "vertical_sigma", d_w.vertical_sigma, f"{path}: filter.wind_model"),
@@ -105,4 +120,7 @@ def load_tuning(path: str) -> Tuning:
     rec = RecoveryPolicy(_leaf(rc, "after_s", d_r.after_s, f"{path}: filter.recovery"))
     if wind.vertical_sigma < 0:
         raise ValueError(f"{path}: filter.wind_model.vertical_sigma must be >= 0")
-    return Tuning(wind, rec)
+    caps = InitCaps(_leaf(ini, "bias_w_sigma_max", 0.0, f"{path}: filter.init"))
+    if caps.bias_w_sigma_max < 0:
+        raise ValueError(f"{path}: filter.init.bias_w_sigma_max must be >= 0")
+    return Tuning(wind, rec, caps)
