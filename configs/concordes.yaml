@@ -118,6 +118,15 @@ filter:
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
+  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  wind_model:
+    horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "as tp2 (delta 72 -> 66 m with coast_sigma 0.4; docs/estimator.md round 3)"}
+    horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V"}
+    vertical_sigma: {value: 1.0, unit: m/s, min: 0, max: 20, description: "vertical gust 1-sigma (Gauss-Markov about zero)", source: "between Dryden light (0.7) and moderate (1.4)"}
+    vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V"}
+    mean_tau_s: {value: 60.0, unit: s, min: 0.1, max: 10000, description: "averaging time of the tracked mean horizontal wind", source: "as tp2"}
+    coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "= the gust drive: the gusts stay free while coasting"}
+    coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
   init:
     wind_sigma: {value: 3.0, unit: m/s, min: 0, max: 50, description: "initial wind sigma", source: "chosen"}
     omega_sigma: {value: 0.01, unit: rad/s, min: 0, max: 10, description: "initial body-rate sigma", source: "chosen"}
