@@ -48,10 +48,12 @@ class VdmPlatform:
         self.p = cfg.param_vector(model.p_names, overrides)
         self.tuning: Tuning = load_tuning(str(cfg.path))
         self.qc = self._qc()
-        #: Qc while coasting (no GNSS aiding): horizontal wind random walk ``coast_sigma``
+        #: Qc while coasting (no GNSS aiding): horizontal wind drive ``coast_sigma``, never more
+        #: than the aided drive (a random-walk wind keeps its own, smaller, noise)
         self.qc_coast = self.qc.copy()
         w0 = model.noise_blocks["wind"][0]
-        self.qc_coast[w0 : w0 + 2] = self.tuning.wind.coast_sigma**2
+        aided = self.qc[w0 : w0 + 2]
+        self.qc_coast[w0 : w0 + 2] = np.minimum(aided, self.tuning.wind.coast_sigma**2)
         self.quat: slice | None = model.layout.sx("quat")
         self._f, self._F, self._G = model.f, model.F, model.G
         self._add = np.array(

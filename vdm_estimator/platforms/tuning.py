@@ -14,10 +14,11 @@ key is absent:
   the platform tracks outside the state as a first-order low-pass (``mean_tau_s``) of the wind
   estimate while GNSS aids the filter, frozen while coasting; ``horizontal_tau_s <= 0`` keeps the
   random walk of ``filter.process_noise.wind``.
-- ``filter.wind_model.coast_sigma`` [m/s/sqrt(s)], ``coast_after_s`` [s]: horizontal wind random
-  walk used instead of ``filter.process_noise.wind`` once no GNSS sample has been accepted for
-  ``coast_after_s`` (without an absolute velocity the gusts cannot be told from model error, so
-  only the slow mean wind is let move).
+- ``filter.wind_model.coast_sigma`` [m/s/sqrt(s)], ``coast_after_s`` [s]: horizontal wind drive
+  used once no GNSS sample has been accepted for ``coast_after_s``, capped at the aided drive.
+  The TP2 and ConcordeS defaults set it equal to the gust drive ``sqrt(2 sigma^2 / tau)``, i.e. the
+  gusts stay free while coasting (round 3 in ``docs/estimator.md``: freezing them, 0.05, pushed
+  the gust-induced side force into the yaw); a random-walk wind keeps its own noise.
 - ``filter.recovery.*``: the sensor-rejection recovery policy (:class:`RecoveryPolicy`).
 - ``filter.init.bias_w_sigma_max`` [rad/s]: cap on the 1-sigma of the gyro bias handed over by
   the conventional filter (its rows and columns of the initial covariance are scaled down, which
