@@ -73,10 +73,14 @@ def run_case(
     return out
 
 
+#: table columns (methods and oracles) of docs/results.md
+COLUMNS = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor", "wind_hold")
+
+
 def _row(case: Case, o: dict[str, Any]) -> str:
     methods = o["methods"]
     cells = []
-    for name in ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor"):
+    for name in COLUMNS:
         m = methods.get(name)
         cells.append("-" if m is None else f"{m['rms_h_m']:.0f} / {m['max_h_m']:.0f}")
     head = f"| {case.label} | {o['start_s'] / 60:.0f}+{o['duration_s'] / 60:.0f} min | "
@@ -122,6 +126,7 @@ def target_lines(results: list[tuple[Case, dict[str, Any]]]) -> list[str]:
     rows: list[str] = []
     vdm_all: list[float] = []
     floor_all: list[float] = []
+    hold_all: list[float] = []
     for case, res in results:
         if case.group != PAPER_GROUP:
             continue
@@ -132,6 +137,8 @@ def target_lines(results: list[tuple[Case, dict[str, Any]]]) -> list[str]:
             if vdm is not None and floor is not None:
                 vdm_all.append(vdm)
                 floor_all.append(floor)
+                hold = _rms(o, "wind_hold")
+                hold_all.append(float("nan") if hold is None else hold)
     if vdm_all:
         mv, mf = float(np.mean(vdm_all)), float(np.mean(floor_all))
         v = _verdict(mv <= 2.5 * mf)
@@ -139,18 +146,26 @@ def target_lines(results: list[tuple[Case, dict[str, Any]]]) -> list[str]:
             f"- mean VDM RMS {mv:.0f} m / mean wind floor {mf:.0f} m = {mv / mf:.1f} "
             f"(target <= 2.5): {v}"
         )
+        mh = float(np.mean(hold_all))
+        if np.isfinite(mh):
+            rows.append(
+                f"- for context: mean held-wind oracle {mh:.0f} m (true air data, wind of the "
+                f"minute before the outage held): mean VDM / held-wind oracle = {mv / mh:.1f}"
+            )
     return rows
 
 
 def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -> str:
     """The ``docs/results.md`` text: one table per group, cells ``RMS / max`` horizontal [m]."""
-    cols = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor")
+    cols = COLUMNS
     lines = [
         "# Results",
         "",
         f"Produced by `{command}`. Cells are horizontal error RMS / max [m] over each GNSS",
         "outage, against the simulator's truth. The wind floor is the oracle that knows the",
-        "true air-relative velocity and holds the best constant wind",
+        "true air-relative velocity and holds the best constant wind of the outage; the",
+        "held-wind oracle knows the true air-relative velocity too but holds the true mean wind",
+        "of the minute before the outage, the best a causal navigator can know",
         "(`vdm_estimator/evaluation/floor.py`).",
         "",
     ]

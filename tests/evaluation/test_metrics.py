@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from shared import earth
-from vdm_estimator.evaluation.floor import wind_floor_trajectory
+from vdm_estimator.evaluation.floor import wind_floor_trajectory, wind_hold_trajectory
 from vdm_estimator.evaluation.metrics import NS, outage_metrics
 from vdm_estimator.evaluation.plots import write_plots
 from vdm_estimator.evaluation.report import evaluate, markdown_table
@@ -104,6 +104,27 @@ def test_wind_floor_is_zero_for_constant_wind_and_matches_analytic_for_a_step() 
     assert m2.rms_h_m > 10.0
 
 
+def test_held_wind_oracle_pays_for_a_wind_change_the_floor_hides() -> None:
+    # Given a constant wind that steps +1.5 m/s North exactly at the outage start
+    n = int(900 * 20)
+    t_s = np.arange(n) * 0.05
+    wind = np.tile([4.0, -3.0, 0.0], (n, 1))
+    wind[t_s >= 300.0, 0] += 1.5
+    ref = _line(wind=wind)
+    a, b = T0 + 300 * NS, T0 + 600 * NS
+    # When both oracles fly the 300 s outage
+    hold = outage_metrics(wind_hold_trajectory(ref, a, b), ref, a, b)
+    floor = outage_metrics(wind_floor_trajectory(ref, a, b), ref, a, b)
+    # Then the floor (best constant wind of the outage itself) sees no error, the held-wind
+    # oracle the 1.5 m/s it could not know: 1.5 t, RMS 1.5 * 300 / sqrt(3), end 450 m
+    assert floor.max_h_m < 0.05
+    assert hold.end_h_m == pytest.approx(450.0, rel=0.01)
+    assert hold.rms_h_m == pytest.approx(1.5 * 300 / math.sqrt(3), rel=0.02)
+    # And an outage at the very start of the reference has no held-wind oracle
+    with pytest.raises(ValueError, match="before the outage"):
+        wind_hold_trajectory(ref, int(ref.t_ns[0]), int(ref.t_ns[0]) + 100 * NS)
+
+
 def test_evaluate_json_shape_and_table(tmp_path: Path) -> None:
     n = int(900 * 20)
     ref = _line(wind=np.tile([3.0, 1.0, 0.0], (n, 1)))
@@ -117,7 +138,7 @@ def test_evaluate_json_shape_and_table(tmp_path: Path) -> None:
     json.dumps(res)
     o = res["outages"][0]
     assert set(o) == {"start_s", "duration_s", "methods"}
-    assert set(o["methods"]) == {"vdm", "ins", "wind_floor"}
+    assert set(o["methods"]) == {"vdm", "ins", "wind_floor", "wind_hold"}
     assert set(o["methods"]["vdm"]) == {"rms_h_m", "max_h_m", "end_h_m", "rms_v_m", "reconverge_s"}
     assert o["methods"]["ins"]["rms_h_m"] > 9 * o["methods"]["vdm"]["rms_h_m"]
     table = markdown_table(res)

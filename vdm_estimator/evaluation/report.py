@@ -3,7 +3,8 @@
 JSON (fixed interface, issue "Evaluation and reports"):
 ``{"flight": .., "outages": [{"start_s": .., "duration_s": .., "methods": {"vdm": {"rms_h_m": ..,
 "max_h_m": .., "end_h_m": .., "rms_v_m": .., "reconverge_s": ..}, "ins": {..},
-"dead_reckoning": {..}, "wind_floor": {..}}}]}``
+"dead_reckoning": {..}, "wind_floor": {..}}}]}``; plus ``"wind_hold"`` (the held-wind oracle,
+``evaluation/floor.py``) when the reference covers the minute before the outage.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from vdm_estimator.evaluation.floor import wind_floor_trajectory
+from vdm_estimator.evaluation.floor import wind_floor_trajectory, wind_hold_trajectory
 from vdm_estimator.evaluation.metrics import NS, outage_metrics
 from vdm_estimator.evaluation.trajectory import Trajectory
 
@@ -24,6 +25,7 @@ METHOD_LABELS: dict[str, str] = {
     "ins": "inertial coasting",
     "dead_reckoning": "wind-relative DR",
     "wind_floor": "wind floor",
+    "wind_hold": "held-wind oracle",
 }
 NAV_METHODS = ("vdm", "vdm_full", "vdm_airspeed", "ins", "dead_reckoning")
 
@@ -50,8 +52,23 @@ def evaluate(
             m = outage_metrics(floor, reference, t_a, t_b).as_dict()
             m["reconverge_s"] = None  # the oracle exists only during the outage
             methods["wind_floor"] = m
+            hold = _held_wind(reference, t_a, t_b)
+            if hold is not None:
+                methods["wind_hold"] = hold
         out.append({"start_s": start_s, "duration_s": duration_s, "methods": methods})
     return {"flight": flight, "outages": out}
+
+
+def _held_wind(reference: Trajectory, t_a: int, t_b: int) -> dict[str, Any] | None:
+    """Metrics of the held-wind oracle; None when the reference does not cover the minute
+    before the outage."""
+    try:
+        hold = wind_hold_trajectory(reference, t_a, t_b)
+    except ValueError:
+        return None
+    m = outage_metrics(hold, reference, t_a, t_b).as_dict()
+    m["reconverge_s"] = None
+    return m
 
 
 def _fmt(v: Any) -> str:
