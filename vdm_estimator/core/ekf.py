@@ -21,6 +21,7 @@ from vdm_estimator.core.kernels import (
     normalise_quat,
     rk4_combine,
     rk4_stage,
+    save_if_finite,
 )
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
 
@@ -95,9 +96,7 @@ class EKF:
         """Numerical guard: a non-finite state or covariance diagonal is replaced by the last
         finite one (its covariance diagonal doubled, as it is older than this epoch); counted in
         ``n_resets``. Never raises."""
-        if np.isfinite(self.x).all() and np.isfinite(np.diag(self.P)).all():
-            self._x_good[:] = self.x
-            self._P_good[:] = self.P
+        if save_if_finite(self.x, self.P, self._x_good, self._P_good):
             return
         self.n_resets += 1
         self.x[:] = self._x_good
