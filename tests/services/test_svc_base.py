@@ -119,8 +119,12 @@ def test_service_status_liveliness_and_rejects(
             assert isinstance(st, Status) and st.source == "probe"
             assert set(st.counters) >= {"received", "rejected", "late", "dropped"}
             assert "proc_mean_ms" in st.metrics
-            tokens = list(session.liveliness().get(alive_key("probe"), timeout=5))
-            assert len(tokens) == 1
+
+            # the token reaches the router asynchronously: ask again until it is there
+            def one_token() -> bool:
+                return len(list(session.liveliness().get(alive_key("probe"), timeout=2))) == 1
+
+            assert wait_for(one_token, 15)
         finally:
             config.stop.set()
             t.join(5)
