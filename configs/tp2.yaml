@@ -53,6 +53,8 @@ actuators:
 
 # A-priori coefficients of eq. (16) (order as in the paper, with NOTES.md's reading of the moment list).
 # sigma: 1-sigma a-priori uncertainty (50 % of the value; 100 % or absolute for terms without counterpart).
+# sign: -1 = the estimate is kept negative (at least 10 % of the a-priori magnitude): damping derivatives,
+#   static pitch stability, lift and side-force slopes are negative for every airframe that flies.
 coefficients:
   C_FT1: {value: 0.09357, sigma: 0.047, unit: "-", description: "thrust polynomial, constant", source: "Aerosonde C_T0"}
   C_FT2: {value: -0.06044, sigma: 0.03, unit: "-", description: "thrust polynomial, J", source: "Aerosonde C_T1"}
@@ -61,19 +63,19 @@ coefficients:
   C_Fx_alpha: {value: -0.06, sigma: 0.06, unit: 1/rad, description: "x force, alpha", source: "derived: same wind-axis polar fit (F_x = -drag)"}
   C_Fx_alpha2: {value: -0.73, sigma: 0.37, unit: 1/rad^2, description: "x force, alpha^2", source: "derived: same wind-axis polar fit, induced drag k C_La^2 with e 0.9"}
   C_Fx_beta2: {value: 0.0, sigma: 0.5, unit: 1/rad^2, description: "x force, beta^2", source: "no counterpart: 0, large sigma"}
-  C_Fy1: {value: -0.98, sigma: 0.49, unit: 1/rad, description: "side force, beta", source: "Aerosonde C_Y_beta"}
+  C_Fy1: {value: -0.98, sigma: 0.49, sign: -1, unit: 1/rad, description: "side force, beta", source: "Aerosonde C_Y_beta"}
   C_Fz1: {value: -0.23, sigma: 0.115, unit: "-", description: "z force, constant (-C_L0)", source: "PARAMETERS.md mapping"}
-  C_Fz_alpha: {value: -5.61, sigma: 2.8, unit: 1/rad, description: "z force, alpha", source: "Aerosonde -C_L_alpha (wind axes: F_z = -lift)"}
+  C_Fz_alpha: {value: -5.61, sigma: 2.8, sign: -1, unit: 1/rad, description: "z force, alpha", source: "Aerosonde -C_L_alpha (wind axes: F_z = -lift)"}
   C_Mx_da: {value: 0.17, sigma: 0.085, unit: 1/rad, description: "roll moment, aileron", source: "Aerosonde C_l_da"}
   C_Mx_beta: {value: -0.13, sigma: 0.065, unit: 1/rad, description: "roll moment, beta", source: "Aerosonde C_l_beta"}
-  C_Mx_wx: {value: -0.51, sigma: 0.25, unit: "-", description: "roll moment, non-dimensional roll rate", source: "Aerosonde C_l_p"}
+  C_Mx_wx: {value: -0.51, sigma: 0.25, sign: -1, unit: "-", description: "roll moment, non-dimensional roll rate", source: "Aerosonde C_l_p"}
   C_Mx_wz: {value: 0.25, sigma: 0.125, unit: "-", description: "roll moment, non-dimensional yaw rate", source: "Aerosonde C_l_r"}
   C_My1: {value: 0.0135, sigma: 0.0135, unit: "-", description: "pitch moment, constant", source: "Aerosonde C_m0"}
   C_My_de: {value: -0.99, sigma: 0.5, unit: 1/rad, description: "pitch moment, elevator", source: "Aerosonde C_m_de"}
-  C_My_wy: {value: -38.21, sigma: 19.0, unit: "-", description: "pitch moment, non-dimensional pitch rate", source: "Aerosonde C_m_q"}
-  C_My_alpha: {value: -2.74, sigma: 1.37, unit: 1/rad, description: "pitch moment, alpha", source: "Aerosonde C_m_alpha"}
+  C_My_wy: {value: -38.21, sigma: 19.0, sign: -1, unit: "-", description: "pitch moment, non-dimensional pitch rate", source: "Aerosonde C_m_q"}
+  C_My_alpha: {value: -2.74, sigma: 1.37, sign: -1, unit: 1/rad, description: "pitch moment, alpha", source: "Aerosonde C_m_alpha"}
   C_Mz_dr: {value: -0.069, sigma: 0.035, unit: 1/rad, description: "yaw moment, rudder", source: "Aerosonde C_n_dr"}
-  C_Mz_wz: {value: -0.095, sigma: 0.048, unit: "-", description: "yaw moment, non-dimensional yaw rate", source: "Aerosonde C_n_r"}
+  C_Mz_wz: {value: -0.095, sigma: 0.048, sign: -1, unit: "-", description: "yaw moment, non-dimensional yaw rate", source: "Aerosonde C_n_r"}
   C_Mz_beta: {value: 0.073, sigma: 0.037, unit: 1/rad, description: "yaw moment, beta", source: "Aerosonde C_n_beta"}
 
 lever_arms:

@@ -46,6 +46,9 @@ class CoefficientPrior:
     name: str
     value: float
     sigma: float
+    #: physical sign the estimate must keep: -1 (<= 0), +1 (>= 0) or 0 (free); e.g. the damping
+    #: derivatives are negative for every airframe that flies (docs/estimator.md, round 3)
+    sign: int = 0
 
 
 @dataclass(frozen=True)
@@ -167,6 +170,7 @@ class PlatformConfig:
                 c.name,
                 float(values.get(c.name, c.value)),
                 float((sigmas or {}).get(c.name, c.sigma)),
+                c.sign,
             )
             for c in self.coefficients
         )
@@ -297,7 +301,12 @@ def _coefficients(r: _Reader) -> tuple[CoefficientPrior, ...]:
         sigma = r.node(key).get("sigma")
         if isinstance(sigma, bool) or not isinstance(sigma, int | float) or not sigma >= 0:
             raise r.err(key, f"'sigma' must be a non-negative number, got {sigma!r}")
-        out.append(CoefficientPrior(str(name), value, float(sigma)))
+        sign = r.node(key).get("sign", 0)
+        if sign not in (-1, 0, 1) or isinstance(sign, bool):
+            raise r.err(key, f"'sign' must be -1, 0 or 1, got {sign!r}")
+        if sign * value < 0:
+            raise r.err(key, f"a-priori value {value} contradicts its 'sign' {sign}")
+        out.append(CoefficientPrior(str(name), value, float(sigma), int(sign)))
     return tuple(out)
 
 

@@ -59,3 +59,19 @@ def test_recovery_inflation_decorrelates_and_survives_absurd_innovations() -> No
     for y in (1e200, np.inf, np.nan):
         ekf.inflate_for(np.array([1]), np.array([y]))
         assert np.isfinite(ekf.P[1, 1]) and ekf.P[1, 1] > 1e11
+
+
+def test_update_applies_the_platform_constraint() -> None:
+    # Given a platform whose third state must stay <= 0, correlated with the observed one
+    class Bounded(ToyPlatform):
+        def constrain(self, x: np.ndarray) -> None:
+            x[2] = min(x[2], 0.0)
+
+    P0 = np.array([[4.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 1.0]])
+    ekf = EKF(Bounded(), np.zeros(3), P0)
+    s = ToyPos()
+    s.bind(ekf.platform)
+    # When a measurement pulls it positive
+    ekf.update(s, np.array([2.0]), np.array([[0.25]]), np.zeros(1), np.zeros(1), np.zeros((1, 3)))
+    # Then the update moved the first state and the constraint clamped the third
+    assert ekf.x[0] > 1.0 and ekf.x[2] == 0.0

@@ -118,6 +118,9 @@ class EKF:
         self.platform.retract(self.x, self._dx, self._x_new)
         self.x, self._x_new = self._x_new, self.x
         self._normalise_quat(self.x)
+        constrain = getattr(self.platform, "constrain", None)
+        if constrain is not None:
+            constrain(self.x)
         self._guard()
         return UpdateResult(True, nis)
 

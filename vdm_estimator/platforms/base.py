@@ -19,6 +19,9 @@ from vdm_estimator.platforms.tuning import Tuning, load_tuning
 
 GenFn = Callable[[Arr, Arr, Arr, Arr], None]
 
+#: a sign-constrained coefficient keeps at least this fraction of its a-priori magnitude
+SIGN_MARGIN = 0.1
+
 
 class VdmPlatform:
     """Dynamics of one state layout of one platform.
@@ -86,9 +89,40 @@ class VdmPlatform:
         self._w_dx = self.layout.sdx("wind").start
         self._wd_x = self._w_x + 2
         self._wd_dx = self._w_dx + 2
+        self._coef_bounds = self._sign_bounds()
         #: tracked mean horizontal wind (N, E) [m/s] the Gauss-Markov gust decays to (NaN: unset)
         self.wind_mean = np.full(2, np.nan)
         self._mean_age = 0.0
+
+    def _sign_bounds(self) -> tuple[slice, Arr, Arr] | None:
+        """Bounds of the coefficient block from the configuration's ``sign`` (full layout only):
+        a sign-constrained coefficient keeps at least ``SIGN_MARGIN`` of its a-priori magnitude
+        on its side. None when nothing is constrained."""
+        if self.reduced:
+            return None
+        prior = {c.name: c for c in self.cfg.coefficients}
+        names = self.model.coef_names
+        lo, hi = np.full(len(names), -np.inf), np.full(len(names), np.inf)
+        for i, n in enumerate(names):
+            c = prior[n]
+            if c.sign < 0:
+                hi[i] = -SIGN_MARGIN * abs(c.value)
+            elif c.sign > 0:
+                lo[i] = SIGN_MARGIN * abs(c.value)
+        if np.isinf(lo).all() and np.isinf(hi).all():
+            return None
+        return self.layout.sx("coef"), lo, hi
+
+    def constrain(self, x: Arr) -> None:
+        """Clamp sign-constrained coefficients of ``x`` in place (after each update: the
+        projection of a constrained Kalman filter onto its bounds; ``P`` is left as it is).
+        Why: in strong turbulence the moment fits drift, and a roll damping of the wrong sign
+        made the roll mode unstable: a few gated IMU samples and omega ran to 400 rad/s
+        (rtf15 with 10 m/s wind, moderate turbulence)."""
+        b = self._coef_bounds
+        if b is not None:
+            sl, lo, hi = b
+            np.clip(x[sl], lo, hi, out=x[sl])
 
     @classmethod
     def load(cls, cfg: PlatformConfig, reduced: bool = False) -> VdmPlatform:
