@@ -165,8 +165,9 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
         "outage, against the simulator's truth. The wind floor is the oracle that knows the",
         "true air-relative velocity and holds the best constant wind of the outage; the",
         "held-wind oracle knows the true air-relative velocity too but holds the true mean wind",
-        "of the minute before the outage, the best a causal navigator can know",
-        "(`vdm_estimator/evaluation/floor.py`).",
+        "of the minute before the outage: what the wind's change across the outage costs a",
+        "navigator that holds the wind it knew (a navigator whose wind estimate moves during",
+        "the outage can land on either side of it; `vdm_estimator/evaluation/floor.py`).",
         "",
     ]
     groups: dict[str, list[tuple[Case, dict[str, Any]]]] = {}
