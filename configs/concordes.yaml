@@ -52,9 +52,9 @@ coefficients:
   C_Fx0: {value: -0.05, sigma: 0.05, unit: "-", description: "x force, constant (-C_D0)", source: "derived: -(Zagi C_D0 0.0163 + elevon drag C_D_de 0.3045 x ~0.1 rad trim deflection): 100 % sigma"}
   C_Fx_alpha2: {value: -0.74, sigma: 0.37, unit: 1/rad^2, description: "x force, alpha^2", source: "derived: Zagi drag polar (k = 0.0455) fitted as c0 + c2 alpha^2 over alpha 0..0.15 rad"}
   C_Fy0: {value: 0.0, sigma: 0.01, unit: "-", description: "side force, constant", source: "symmetric airframe"}
-  C_Fy_beta: {value: -0.07359, sigma: 0.037, sign: -1, unit: 1/rad, description: "side force, beta", source: "Zagi C_Y_beta"}
+  C_Fy_beta: {value: -0.07359, sigma: 0.037, unit: 1/rad, description: "side force, beta", source: "Zagi C_Y_beta"}
   C_Fz0: {value: -0.09167, sigma: 0.046, unit: "-", description: "z force, constant (-C_L0)", source: "Zagi mapping"}
-  C_Fz_alpha: {value: -3.518, sigma: 1.76, sign: -1, unit: 1/rad, description: "z force, alpha", source: "Zagi mapping"}
+  C_Fz_alpha: {value: -3.518, sigma: 1.76, unit: 1/rad, description: "z force, alpha", source: "Zagi mapping"}
   C_Mx0: {value: 0.0, sigma: 0.005, unit: "-", description: "roll moment, constant", source: "symmetric airframe"}
   C_Mx_da: {value: 0.1682, sigma: 0.084, unit: 1/rad, description: "roll moment, differential elevon", source: "Zagi C_l_da"}
   C_My0: {value: -0.063, sigma: 0.03, unit: "-", description: "pitch moment, constant", source: "derived: Zagi C_m0 + C_m_alpha x alpha_trim (0.07 rad); eq. (25) has no alpha term"}

@@ -53,8 +53,8 @@ actuators:
 
 # A-priori coefficients of eq. (16) (order as in the paper, with NOTES.md's reading of the moment list).
 # sigma: 1-sigma a-priori uncertainty (50 % of the value; 100 % or absolute for terms without counterpart).
-# sign: -1 = the estimate is kept negative (at least 10 % of the a-priori magnitude): damping derivatives,
-#   static pitch stability, lift and side-force slopes are negative for every airframe that flies.
+# sign: -1 = the estimate is kept negative (clamped at 0): damping derivatives, static pitch stability, lift and
+#   side-force slopes are negative for every airframe that flies (docs/estimator.md, robustness).
 coefficients:
   C_FT1: {value: 0.09357, sigma: 0.047, unit: "-", description: "thrust polynomial, constant", source: "Aerosonde C_T0"}
   C_FT2: {value: -0.06044, sigma: 0.03, unit: "-", description: "thrust polynomial, J", source: "Aerosonde C_T1"}

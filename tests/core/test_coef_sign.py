@@ -45,6 +45,6 @@ def test_filter_keeps_a_damping_derivative_negative() -> None:
     x[sl.start + j] = -5.0  # unconstrained: left alone
     # When the platform constrains it
     pl.constrain(x)
-    # Then it sits at the bound, SIGN_MARGIN of the prior magnitude on the negative side
+    # Then it sits at its bound on the negative side (SIGN_MARGIN of the prior magnitude)
     assert x[sl.start + i] == pytest.approx(-SIGN_MARGIN * abs(prior["C_Mx_wx"]))
     assert x[sl.start + j] == -5.0

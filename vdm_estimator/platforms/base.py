@@ -19,8 +19,9 @@ from vdm_estimator.platforms.tuning import Tuning, load_tuning
 
 GenFn = Callable[[Arr, Arr, Arr, Arr], None]
 
-#: a sign-constrained coefficient keeps at least this fraction of its a-priori magnitude
-SIGN_MARGIN = 0.1
+#: a sign-constrained coefficient keeps at least this fraction of its a-priori magnitude on its
+#: side of zero (0: the sign only; a margin clamped a poorly excited lift slope, docs/estimator.md)
+SIGN_MARGIN = 0.0
 
 
 class VdmPlatform:
