@@ -62,6 +62,8 @@ class EKF:
         self._dx = np.zeros(n_dx)
         self._x_new = np.zeros(n_x)
         self._q0 = -1 if platform.quat is None else int(platform.quat.start)
+        self._constrain = getattr(platform, "constrain", None)  # optional platform hook
+        self._qc_coast = getattr(platform, "qc_coast", platform.qc)  # Qc while coasting
         self._x_good = self.x.copy()
         self._P_good = self.P.copy()
         if not hasattr(self, "coasting"):
@@ -88,7 +90,7 @@ class EKF:
         rk4_stage(x, k[2], dt, xt)
         pl.f(xt, u, k[3])
         rk4_combine(x, k, dt, self._q0)
-        qc = getattr(pl, "qc_coast", pl.qc) if self.coasting else pl.qc
+        qc = self._qc_coast if self.coasting else pl.qc
         covariance_predict(self.P, self._F, self._G, qc, dt)
         self._guard()
 
@@ -118,9 +120,8 @@ class EKF:
         self.platform.retract(self.x, self._dx, self._x_new)
         self.x, self._x_new = self._x_new, self.x
         self._normalise_quat(self.x)
-        constrain = getattr(self.platform, "constrain", None)
-        if constrain is not None:
-            constrain(self.x)
+        if self._constrain is not None:
+            self._constrain(self.x)
         self._guard()
         return UpdateResult(True, nis)
 

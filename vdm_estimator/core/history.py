@@ -7,6 +7,7 @@ Preallocated circular storage indexed by the integer epoch number ``k``; memory 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -26,7 +27,8 @@ class IndexProjection:
 
 
 class StateHistory:
-    """Circular store of ``(x, P)`` saved at epochs ``k`` (the prior, before that epoch's updates).
+    """Circular store of ``(x, P)`` saved at epochs ``k`` (the prior, before that epoch's updates),
+    each with an optional opaque ``aux`` object (the filter's bookkeeping outside ``x`` and ``P``).
 
     Parameters
     ----------
@@ -44,6 +46,7 @@ class StateHistory:
         self._x = np.zeros((capacity, n_x))
         self._P = np.zeros((capacity, n_dx, n_dx))
         self._k = np.full(capacity, -(2**62), dtype=np.int64)
+        self._aux: list[Any] = [None] * capacity
         self.k_min: int | None = None
         self.k_max: int | None = None
 
@@ -51,11 +54,12 @@ class StateHistory:
         """Memory held by the saved states [bytes]."""
         return int(self._x.nbytes + self._P.nbytes + self._k.nbytes)
 
-    def save(self, k: int, x: Arr, P: Arr) -> None:
-        """Save the state and covariance of epoch ``k`` (later epochs are forgotten)."""
+    def save(self, k: int, x: Arr, P: Arr, aux: Any = None) -> None:
+        """Save the state, covariance and ``aux`` of epoch ``k`` (later epochs are forgotten)."""
         i = k % self.capacity
         self._x[i] = x
         self._P[i] = P
+        self._aux[i] = aux
         self._k[i] = k
         self.k_max = k
         lo = k - self.capacity + 1
@@ -69,14 +73,16 @@ class StateHistory:
             return False
         return bool(self._k[k % self.capacity] == k)
 
-    def restore(self, k: int, x_out: Arr, P_out: Arr) -> None:
-        """Copy the saved state of epoch ``k`` into ``x_out``, ``P_out``; drop later epochs."""
+    def restore(self, k: int, x_out: Arr, P_out: Arr) -> Any:
+        """Copy the saved state of epoch ``k`` into ``x_out``, ``P_out``; drop later epochs.
+        Returns the ``aux`` saved with it."""
         if not self.has(k):
             raise KeyError(f"StateHistory: epoch {k} not stored (range {self.k_min}..{self.k_max})")
         i = k % self.capacity
         x_out[:] = self._x[i]
         P_out[:] = self._P[i]
         self.k_max = k
+        return self._aux[i]
 
     def rebuild(self, n_x: int, n_dx: int, convert: Callable[[Arr, Arr], tuple[Arr, Arr]]) -> None:
         """Re-size the storage and convert every saved epoch with ``convert(x, P) -> (x', P')``."""

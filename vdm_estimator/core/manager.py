@@ -129,8 +129,6 @@ class ResourceManager:
             self.retention_ns // self.period_ns + 2, ekf.platform.n_x, ekf.platform.n_dx
         )
         self.history.save(0, ekf.x, ekf.P)
-        #: per saved epoch: the filter's bookkeeping outside x and P (see _aux_snapshot)
-        self._aux: dict[int, tuple[Any, ...]] = {}
         self.streams: dict[str, _Stream] = {}
         for sensor, spec in sensors:
             self.streams[sensor.name] = _Stream(
@@ -152,6 +150,10 @@ class ResourceManager:
         return SensorTimer(name, round(spec.period_s * 1e9), round(spec.wait_s * 1e9))
 
     def _rebind(self, platform: PlatformModel) -> None:
+        # optional platform hooks (VdmPlatform has them; a toy platform may not)
+        self._track = getattr(platform, "track_wind_mean", None)
+        self._aux_get = getattr(platform, "aux_state", None)
+        self._aux_put = getattr(platform, "set_aux_state", None)
         for s in self.streams.values():
             s.sensor.bind(platform)
             s.y = np.zeros(s.sensor.dim)
@@ -287,46 +289,33 @@ class ResourceManager:
         ekf.coasting = 0 <= self._coast_ns < t_prev - self._last_aid_ns
         ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
         self.k = j
-        self.history.save(j, ekf.x, ekf.P)
-        self._save_aux(j)
+        self.history.save(j, ekf.x, ekf.P, self._aux_snapshot())
         self._fuse_and_track(j)
         if self.on_epoch is not None:
             self.on_epoch(j, self, replay)
 
     def _fuse_and_track(self, j: int) -> None:
-        ekf = self.ekf
         self._fuse(j)
-        track = getattr(ekf.platform, "track_wind_mean", None)
-        if track is not None and not ekf.coasting:
-            track(ekf.x, self.dt)
+        if self._track is not None and not self.ekf.coasting:
+            self._track(self.ekf.x, self.dt)
 
     # State outside x and P that an epoch changes (the platform's tracked mean wind, the
     # aiding and rejection bookkeeping) is saved with each saved state and restored with it, so a
     # back-propagated epoch recomputes exactly what the on-time run would have.
     def _aux_snapshot(self) -> tuple[Any, ...]:
-        get = getattr(self.ekf.platform, "aux_state", None)
         return (
-            None if get is None else get(),
+            None if self._aux_get is None else self._aux_get(),
             self._last_aid_ns,
             self.ekf.coasting,
             tuple(s.rejected_since for s in self.streams.values()),
         )
 
-    def _save_aux(self, j: int) -> None:
-        self._aux[j] = self._aux_snapshot()
-        k_min = self.history.k_min
-        if k_min is not None and len(self._aux) > 2 * (self.k - k_min + 2):
-            for k in [k for k in self._aux if k < k_min]:
-                del self._aux[k]
-
-    def _restore_aux(self, e: int) -> None:
-        snap = self._aux.get(e)
+    def _restore_aux(self, snap: tuple[Any, ...] | None) -> None:
         if snap is None:
-            return
+            return  # epoch 0: saved before the streams existed
         plat, self._last_aid_ns, self.ekf.coasting, rejected = snap
-        put = getattr(self.ekf.platform, "set_aux_state", None)
-        if put is not None and plat is not None:
-            put(plat)
+        if self._aux_put is not None and plat is not None:
+            self._aux_put(plat)
         for s, r in zip(self.streams.values(), rejected, strict=True):
             s.rejected_since = r
 
@@ -367,8 +356,7 @@ class ResourceManager:
         e = max(e, k_min)
         if e > k_now:
             return
-        self.history.restore(e, self.ekf.x, self.ekf.P)
-        self._restore_aux(e)
+        self._restore_aux(self.history.restore(e, self.ekf.x, self.ekf.P))
         self.k = e
         self._fuse_and_track(e)
         if self.on_epoch is not None:
