@@ -20,6 +20,7 @@ that set a stop event, open the session (closed in ``finally``), call the servic
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import queue
 import signal
@@ -353,6 +354,26 @@ def main(name: str, args: argparse.Namespace, run: RunFn) -> int:
     with open_session(config.zenoh) as session:
         run(config, session)
     return 0
+
+
+def add_service_parser(
+    subparsers: Any,
+    command: str,
+    help_text: str,
+    build: Callable[[argparse.ArgumentParser], None],
+    entry: Callable[[argparse.Namespace], int],
+) -> None:
+    """Register ``vdmnav <command>`` for a service: shared arguments, ``build``'s, ``entry``."""
+    p = subparsers.add_parser(command, help=help_text)
+    add_service_args(p)
+    build(p)
+    p.set_defaults(func=entry)
+
+
+def main_of(name: str, module: str, args: argparse.Namespace) -> int:
+    """:func:`main` with the ``run`` of ``module`` (imported only now: the service's heavy
+    dependencies stay out of ``vdmnav --help``)."""
+    return main(name, args, importlib.import_module(module).run)
 
 
 def standalone(name: str, build: Callable[[argparse.ArgumentParser], None], run: RunFn) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "gcs_bridge"
 
@@ -30,14 +30,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav gcs_bridge``."""
-    p = subparsers.add_parser(NAME, help="ground side: rerun (and QGroundControl) bridge")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, NAME, "ground side: rerun (and QGroundControl) bridge", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav gcs_bridge``."""
-    from services.gcs_bridge.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.gcs_bridge.service", args)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "giinav"
 
@@ -24,14 +24,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav giinav``."""
-    p = subparsers.add_parser(NAME, help="conventional INS/GNSS navigator; VDM initial state")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, NAME, "conventional INS/GNSS navigator; VDM initial state", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav giinav``."""
-    from services.giinav.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.giinav.service", args)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "ingest"
 
@@ -34,14 +34,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav ingest``."""
-    p = subparsers.add_parser(NAME, help="sensor ingest: flight replay or PX4 over MAVLink")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, NAME, "sensor ingest: flight replay or PX4 over MAVLink", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav ingest``."""
-    from services.ingest.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.ingest.service", args)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "recorder"
 
@@ -22,14 +22,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav record``."""
-    p = subparsers.add_parser("record", help="record all Zenoh traffic into a flight log")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, "record", "record all Zenoh traffic into a flight log", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav record``."""
-    from services.recorder.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.recorder.service", args)

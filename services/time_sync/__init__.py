@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "time_sync"
 
@@ -19,14 +19,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav time_sync``."""
-    p = subparsers.add_parser(NAME, help="autopilot->GPS time model; re-tags control commands")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, NAME, "autopilot->GPS time model; re-tags control commands", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav time_sync``."""
-    from services.time_sync.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.time_sync.service", args)

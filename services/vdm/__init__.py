@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from shared.service import add_service_args, main
+from shared.service import add_service_parser, main_of
 
 NAME = "vdm"
 
@@ -41,14 +41,11 @@ def build_parser(p: argparse.ArgumentParser) -> None:
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav vdm``."""
-    p = subparsers.add_parser(NAME, help="VDM estimator: resource manager, nav/vdm solution")
-    add_service_args(p)
-    build_parser(p)
-    p.set_defaults(func=run)
+    add_service_parser(
+        subparsers, NAME, "VDM estimator: resource manager, nav/vdm solution", build_parser, run
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav vdm``."""
-    from services.vdm.service import run as run_service
-
-    return main(NAME, args, run_service)
+    return main_of(NAME, "services.vdm.service", args)
