@@ -43,3 +43,15 @@ def test_history_bounded_and_restores() -> None:
     assert h.nbytes() < n0
     h.restore(6, x[:1], P[:1, :1])
     assert x[0] == 6.0
+
+
+def test_history_returns_the_aux_saved_with_an_epoch_and_keeps_it_through_rebuild() -> None:
+    h = StateHistory(4, 2, 2)
+    for k in range(6):
+        h.save(k, np.zeros(2), np.eye(2), aux=("k", k))
+    x, P = np.zeros(2), np.zeros((2, 2))
+    assert h.restore(4, x, P) == ("k", 4)
+    h.rebuild(1, 1, lambda x, P: (x[:1], P[:1, :1]))
+    assert h.restore(3, x[:1], P[:1, :1]) == ("k", 3)
+    h.save(4, np.zeros(1), np.eye(1))
+    assert h.restore(4, x[:1], P[:1, :1]) is None
