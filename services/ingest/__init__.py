@@ -17,8 +17,21 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     src.add_argument(
         "--mavlink", metavar="URL", help="PX4 over MAVLink, e.g. udpin:127.0.0.1:14550"
     )
+    src.add_argument(
+        "--sim", metavar="SCENARIO", help="live simulator flying SCENARIO (e.g. rtf14)"
+    )
+    p.add_argument("--seed", type=int, help="--sim: random seed (default 0)")
     p.add_argument(
-        "--speed", type=float, help="replay speed factor (1 = real time, 0 = as fast as possible)"
+        "--duration", type=float, metavar="S", help="--sim: flight duration (default: scenario's)"
+    )
+    p.add_argument(
+        "--sim-chunk", dest="sim_chunk", type=float, metavar="S",
+        help="--sim: flight seconds flown per chunk (default 0.5)",
+    )  # fmt: skip
+    p.add_argument(
+        "--speed",
+        type=float,
+        help="replay/sim speed factor (1 = real time, 0 = as fast as possible)",
     )
     p.add_argument("--cc", choices=("log", "off"), help="replay the log's autopilot/cc (log)")
     p.add_argument(
@@ -29,13 +42,17 @@ def build_parser(p: argparse.ArgumentParser) -> None:
         "--servo-map", dest="servo_map", help="MAVLink outputs, e.g. 3:throttle,1:surface,2:surface"
     )
     p.add_argument("--mav-sysid", dest="mav_sysid", type=int, help="our MAVLink system id")
-    p.add_argument("--linger", type=float, metavar="S", help="keep running S s after a replay")
+    p.add_argument("--linger", type=float, metavar="S", help="keep running S s after a replay/sim")
 
 
 def add_parser(subparsers: Any) -> None:
     """``vdmnav ingest``."""
     add_service_parser(
-        subparsers, NAME, "sensor ingest: flight replay or PX4 over MAVLink", build_parser, run
+        subparsers,
+        NAME,
+        "sensor ingest: flight replay, live simulator or PX4 over MAVLink",
+        build_parser,
+        run,
     )
 
 

@@ -1,4 +1,4 @@
-"""Sensor ingest service: flight replay (and PX4 over MAVLink) onto the Zenoh graph.
+"""Sensor ingest service: flight replay, the live simulator or PX4 over MAVLink onto the graph.
 
 Publishes sensors on ``sensor/*``, ``autopilot/cc/raw``, ``time/sync``, reference truth on
 ``reference/truth``, GNSS always on ``reference/gnss/*`` and, outside outages, on
@@ -110,23 +110,34 @@ def flight_samples(path: str) -> Iterator[Sample]:
 
 
 def run(config: ServiceConfig, session: zenoh.Session) -> None:
-    """Run the ingest service until its source ends (replay) or the stop event."""
+    """Run the ingest service until its source ends (replay, simulation) or the stop event."""
     with Ingest(session, config) as svc:
         wait_s = float(config.get("wait_subscribers", 0.0))
         if wait_s > 0 and not svc.wait_for_subscribers(wait_s):
             log.warning("no subscriber after %.1f s; starting anyway", wait_s)
         source = config.get("replay")
         mav = config.get("mavlink")
+        sim = config.get("sim")
         if source:
             n = replay(svc, flight_samples(str(source)), float(config.get("speed", 1.0)))
             log.info("replay of %s done: %d samples", source, n)
-            linger = float(config.get("linger", 0.0))
-            end = time.monotonic() + linger
-            while not svc.stop.is_set() and time.monotonic() < end:
-                svc.spin(svc.handle, 0.1)
+            linger(svc, float(config.get("linger", 0.0)))
+        elif sim:
+            from services.ingest.sim_source import run_sim
+
+            n = run_sim(svc, config)
+            log.info("live simulation of %s done: %d samples", sim, n)
+            linger(svc, float(config.get("linger", 0.0)))
         elif mav:
             from services.ingest.mavlink import run_mavlink
 
             run_mavlink(svc, str(mav))
         else:
-            raise ValueError("ingest: give --replay FLIGHT or --mavlink ENDPOINT")
+            raise ValueError("ingest: give --replay FLIGHT, --sim SCENARIO or --mavlink ENDPOINT")
+
+
+def linger(svc: Ingest, seconds: float) -> None:
+    """Keep handling commands and publishing status for ``seconds`` [s] (or until stopped)."""
+    end = time.monotonic() + seconds
+    while not svc.stop.is_set() and time.monotonic() < end:
+        svc.spin(svc.handle, 0.1)
