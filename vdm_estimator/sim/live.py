@@ -227,6 +227,14 @@ class LiveSim:
         self._pending: list[Keyed] = []
         self._ns = int(round(f.dt_store * 1e9))
         self.chunks = 0
+        self._fly(0)  # an empty span: loads the compiled loop now (~40 ms), not in chunk 1
+
+    def _fly(self, k1: int) -> tuple[Arr, Arr, int]:
+        """Steps ``self._k .. k1 - 1`` (state carried in place)."""
+        f = self.flight
+        return run_span(self._x, self._u, f.model.P, f.AP, f.legs, self._s_ap, f.wind, f.tick,
+                        f.dt, 1.0 / f.clock.rate_hz, f.store_every, f.ground + 5.0, self._k,
+                        k1)  # fmt: skip
 
     @property
     def t_s(self) -> float:
@@ -256,9 +264,7 @@ class LiveSim:
         r1 = min(self._row + max(1, round(seconds / f.dt_store)), f.n_rows)
         final = r1 >= f.n_rows
         k1 = f.n_steps + 1 if final else r1 * f.store_every
-        store, cmds, status = run_span(self._x, self._u, f.model.P, f.AP, f.legs, self._s_ap,
-                                       f.wind, f.tick, f.dt, 1.0 / f.clock.rate_hz,
-                                       f.store_every, f.ground + 5.0, self._k, k1)  # fmt: skip
+        store, cmds, status = self._fly(k1)
         if status != 0:
             what = "hit the ground" if status == 1 else "diverged numerically"
             t_fail = store[-1, L.ST_T] if len(store) else self.t_s
