@@ -40,6 +40,13 @@ def _layouts(platform: str) -> dict[int, Any]:
     return {int(m.N_X): m for m in mods}
 
 
+def coef_column_names(platform: str) -> list[str]:
+    """Names of the solution's ``coef`` columns: the full layout's coefficient order (the
+    generated model's, not the order of the configuration's YAML keys)."""
+    full = max(_layouts(platform).values(), key=lambda m: m.N_X)
+    return list(full.COEF_NAMES)
+
+
 def vdm_arrays(raw: dict[str, Any], platform: str) -> dict[str, np.ndarray]:
     """Solution arrays of one VDM run: pose, state size, timing, wind and coefficients
     (with 1-sigma) pulled out of the padded state by the generated layouts."""
@@ -139,7 +146,7 @@ def navigate_methods(
     truth = json.loads(info.extra.get("vdm_truth_coefficients", "{}"))
     meta: dict[str, Any] = {
         "scenario": info.scenario, "platform": cfg.name, "t0_ns": info.t0_ns,
-        "outages": [list(s) for s in spans], "coef_names": list(cfg.coefficient_names),
+        "outages": [list(s) for s in spans], "coef_names": coef_column_names(cfg.name),
         "coef_truth": {k: v for k, v in truth.items() if k in cfg.coefficient_names},
         "wall_s": {}, "stats": {},
     }  # fmt: skip
