@@ -1,66 +1,72 @@
 """Navigation through a 5-minute GNSS outage starting from identified coefficients (issue 7).
 
-One simulated calm-air TP2 flight (``rtf15`` mission, 9 min): the first 4 min (GNSS on) are the
-calibration window; the VDM filter then navigates the whole flight with GNSS withheld for the
-last 5 min, started from (a) the identified coefficients, (b) the configuration's reference
-values, (c) the reference values 100 % off (doubled, with a 50 % sigma).  Horizontal position
-error RMS over the outage is compared with the simulator's truth.
+The onboarding workflow of ``docs/new-platform.md``, on simulated TP2 flights with known truth:
 
-Status: NOT MET, limited by the filter.  Measured (seed 0): identified 57 m, reference 90 m,
-100 %-off 34 m; with a 6-min calibration / 5-min outage variant: identified 37 m, reference
-40 m, 100 %-off 55 m; with the gust-resolving identification and the filter of 2026-12-14:
-identified 82 m, reference 69 m, 100 %-off 59 m (seed 1: 99 m, 63 m, 103 m).  The doubled
-coefficients (50 % sigma) are adapted in flight by the full-state filter and twice navigated
-better than the configuration's own reference values: a single outage's error is dominated
-by that adaptation, not by the starting values.  Marked xfail (not strict) and run only with
-``VDMNAV_OUTAGE_TEST=1`` (about 60 s idle, 4 min on a loaded machine);
-``VDMNAV_OUTAGE_SEED`` picks the seed (0)."""
+1. a 6-minute calibration flight (the ``rtf15`` mission: loiter, survey lines, figure-eights,
+   climb, excitation; calm air, mean wind (-3, 4, 0) m/s) -> ``identify`` over 0-355 s;
+2. another flight on another day (other seed, mean wind (4, 1, 0) m/s): the VDM filter starts
+   at the hand-over from GiiNav and navigates with GNSS for 2 minutes, then withholds it for
+   5 minutes (120-420 s), started from (a) the identified coefficients, (b) the
+   configuration's reference values, (c) the reference values 100 % off (doubled, 50 % sigma).
+
+Horizontal RMS over the outage against the simulator's truth, for three seed pairs. The
+criterion of the issue, on the means over the three: identified clearly better than 100 % off
+(< 0.8 x) and close to the reference (< 1.25 x); and better than 100 % off on every flight.
+
+Why this design (earlier versions, ``docs/new-platform.md``): with the outage after 4 minutes of
+GNSS on the calibration flight itself, the full-state filter had time to adapt any starting
+coefficients, and one outage's error (+-10 % with small input changes) decided the verdict: the
+doubled coefficients navigated best in two of four runs. A new platform's navigation flight is
+not the calibration flight, and a short GNSS period before the outage is where the starting
+coefficients matter. Cost: about 3 minutes on an idle 2-core machine (six simulated flights,
+three identifications, nine navigation runs).
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
-sim_runner = pytest.importorskip("vdm_estimator.sim.runner")
-navigate = pytest.importorskip("vdm_estimator.navigate")
+from shared import keys
+from shared.earth import lla_to_ned_many
+from shared.flightlog import read_flight
+from vdm_estimator import navigate
+from vdm_estimator.config import CONFIG_DIR, load_platform_config
+from vdm_estimator.identify.api import identify, load_identification_config
+from vdm_estimator.identify.flight import load_flight
+from vdm_estimator.sim import runner as sim_runner
+from vdm_estimator.sim import scenarios
+from vdm_estimator.sim.output import write_flight
+from vdm_estimator.sim.wind import WindConfig
 
-from shared import keys  # noqa: E402
-from shared.earth import lla_to_ned_many  # noqa: E402
-from shared.flightlog import read_flight  # noqa: E402
-from vdm_estimator.config import CONFIG_DIR, load_platform_config  # noqa: E402
-from vdm_estimator.identify.api import identify, load_identification_config  # noqa: E402
-from vdm_estimator.identify.flight import load_flight  # noqa: E402
-from vdm_estimator.sim import scenarios  # noqa: E402
-from vdm_estimator.sim.output import write_flight  # noqa: E402
-from vdm_estimator.sim.wind import WindConfig  # noqa: E402
-
-CAL_END, OUT_START, OUT_DUR = 235.0, 240.0, 300.0
+CAL_S, CAL_WINDOW = 360.0, (0.0, 355.0)
+OUT_START, OUT_DUR = 120.0, 300.0
+CAL_WIND, NAV_WIND = (-3.0, 4.0, 0.0), (4.0, 1.0, 0.0)
+SEEDS = (0, 1, 2)  # calibration seed s, navigation seed s + 100
+STARTS = ("identified", "reference", "off100")
 
 
-@pytest.fixture(scope="module")
-def nav_flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def _fly(path: Path, seed: int, duration: float, outages: tuple[tuple[float, float], ...],
+         wind: tuple[float, float, float]) -> Path:  # fmt: skip
     sc = dataclasses.replace(
-        scenarios.SCENARIOS["rtf15"], name="identify_outage", duration_s=OUT_START + OUT_DUR,
-        outages=((OUT_START, OUT_DUR),),
-        wind=WindConfig(mean_n=(-3.0, 4.0, 0.0), variation=0.0, turbulence="none"),
+        scenarios.SCENARIOS["rtf15"], name=f"onboarding_{path.stem}", duration_s=duration,
+        outages=outages, wind=WindConfig(mean_n=wind, variation=0.0, turbulence="none"),
     )  # fmt: skip
     scenarios.SCENARIOS[sc.name] = sc
     try:
-        seed = int(os.environ.get("VDMNAV_OUTAGE_SEED", "0"))
         run = sim_runner.simulate(sc.name, sim_runner.SimSettings(seed=seed))
     finally:
         del scenarios.SCENARIOS[sc.name]
-    path = tmp_path_factory.mktemp("outage") / "flight.mcap"
     write_flight(run, path)
     return path
 
 
 def _config(tmp: Path, name: str, coefs: dict[str, dict[str, float]] | None, scale: float) -> Path:
+    """tp2.yaml with the coefficients replaced (identified) or scaled (reference, 100 % off)."""
     raw = yaml.safe_load((CONFIG_DIR / "tp2.yaml").read_text())
     for k, v in raw["coefficients"].items():
         if coefs is not None:
@@ -69,11 +75,12 @@ def _config(tmp: Path, name: str, coefs: dict[str, dict[str, float]] | None, sca
             v["value"] = scale * v["value"]
             v["sigma"] = max(v["sigma"], 0.5 * abs(v["value"]))
     p = tmp / f"{name}.yaml"
-    p.write_text(yaml.safe_dump(raw))
+    p.write_text(yaml.safe_dump(raw, sort_keys=False))
     return p
 
 
 def _outage_rms(flight: Path, cfg_path: Path) -> float:
+    """Horizontal RMS [m] of the VDM solution over the outage against the truth."""
     log = read_flight(flight)
     t0 = log.info.t0_ns
     out = [(int(t0 + OUT_START * 1e9), int(t0 + (OUT_START + OUT_DUR) * 1e9))]
@@ -86,19 +93,34 @@ def _outage_rms(flight: Path, cfg_path: Path) -> float:
     return float(np.sqrt(np.mean(np.sum(d[:, :2] ** 2, axis=1))))
 
 
-@pytest.mark.skipif(
-    os.environ.get("VDMNAV_OUTAGE_TEST") != "1", reason="slow (60 s): set VDMNAV_OUTAGE_TEST=1"
-)
-@pytest.mark.xfail(reason="issue 7 criterion not met on one flight (see module doc)", strict=False)
-def test_identified_coefficients_navigate_the_outage(nav_flight: Path, tmp_path: Path) -> None:
-    fi = load_flight(nav_flight)
-    res = identify(fi, load_identification_config("tp2"), window=(0.0, CAL_END))
+def _one_pair(tmp: Path, seed: int) -> dict[str, float]:
+    cal = _fly(tmp / f"cal{seed}.mcap", seed, CAL_S, (), CAL_WIND)
+    nav = _fly(tmp / f"nav{seed}.mcap", seed + 100, OUT_START + OUT_DUR,
+               ((OUT_START, OUT_DUR),), NAV_WIND)  # fmt: skip
+    res = identify(load_flight(cal), load_identification_config("tp2"), window=CAL_WINDOW)
     coefs = yaml.safe_load(res.yaml_text)["coefficients"]
-    rms = {
-        "identified": _outage_rms(nav_flight, _config(tmp_path, "ident", coefs, 1.0)),
-        "reference": _outage_rms(nav_flight, _config(tmp_path, "ref", None, 1.0)),
-        "off100": _outage_rms(nav_flight, _config(tmp_path, "off", None, 2.0)),
+    cfgs = {
+        "identified": _config(tmp, f"ident{seed}", coefs, 1.0),
+        "reference": _config(tmp, f"ref{seed}", None, 1.0),
+        "off100": _config(tmp, f"off{seed}", None, 2.0),
     }
-    print("outage horizontal RMS [m]:", {k: round(v, 1) for k, v in rms.items()})
-    assert rms["identified"] < 0.8 * rms["off100"], rms
-    assert rms["identified"] < 1.5 * rms["reference"], rms
+    return {k: _outage_rms(nav, p) for k, p in cfgs.items()}
+
+
+@pytest.fixture(scope="module")
+def outage_rms(tmp_path_factory: pytest.TempPathFactory) -> dict[int, dict[str, float]]:
+    tmp = tmp_path_factory.mktemp("onboarding")
+    return {s: _one_pair(tmp, s) for s in SEEDS}
+
+
+def test_identified_coefficients_navigate_the_outage(
+    outage_rms: dict[int, dict[str, float]],
+) -> None:
+    for s, r in outage_rms.items():
+        print(f"seed {s}: outage horizontal RMS [m]", {k: round(v, 1) for k, v in r.items()})
+    mean = {k: float(np.mean([r[k] for r in outage_rms.values()])) for k in STARTS}
+    print("mean [m]:", {k: round(v, 1) for k, v in mean.items()})
+    assert mean["identified"] < 0.8 * mean["off100"], mean
+    assert mean["identified"] < 1.25 * mean["reference"], mean
+    for s, r in outage_rms.items():
+        assert r["identified"] < r["off100"], (s, r)

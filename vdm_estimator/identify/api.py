@@ -170,6 +170,8 @@ def identify(
         res,
         reps,
         text_report(res, reps, label),
-        coefficients_yaml(reps, cfg, label, sigma_floor=sigma_floor),
+        coefficients_yaml(
+            reps, cfg, label, sigma_floor=sigma_floor, posterior=use_prior and bool(prior)
+        ),
         win,
     )

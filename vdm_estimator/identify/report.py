@@ -175,10 +175,22 @@ def coefficients_yaml(
     label: str,
     keep_prior_if_undetermined: bool = True,
     sigma_floor: float = 0.2,
+    posterior: bool = False,
 ) -> str:
     """The ``coefficients:`` section in the platform config's format (value, sigma, unit,
-    description, source).  Undetermined coefficients keep their a-priori value and sigma when
-    the config has one (so the section is a usable prior for navigation).
+    description, source).
+
+    Undetermined coefficients: with ``posterior`` (the fit used the config's a-priori values as
+    a Gaussian prior) they keep the fit's value, i.e. the posterior, which stays near the
+    a-priori value but moved with the determined coefficients it is correlated with. Writing the
+    a-priori value instead breaks that consistency: on a TP2 calibration flight the thrust
+    constant C_FT1 (determined, 0.115) was fitted together with C_FT2 / C_FT3 at -0.073 / -0.165,
+    and was written next to their a-priori -0.060 / -0.108. Measured on the six navigation
+    flights of ``tests/identify/test_outage_navigation.py``'s design: mean outage RMS 199 m with
+    the a-priori values, 195 m with the posterior (within the flights' noise; the choice rests
+    on the consistency argument). Without ``posterior`` (no prior in the fit,
+    where an undetermined value is unusable) they keep their a-priori value and sigma when the
+    config has one and ``keep_prior_if_undetermined``.
 
     Written sigmas are at least ``sigma_floor * |value|``: the VDM is structurally simpler than
     any airframe, so the navigation filter must keep room to adapt the coefficients to the
@@ -188,14 +200,23 @@ def coefficients_yaml(
     descs = _prior_fields(cfg, "description")
     table: dict[str, dict[str, object]] = {}
     for r in reps:
-        keep = keep_prior_if_undetermined and not r.determined and np.isfinite(r.prior)
+        keep = (
+            keep_prior_if_undetermined
+            and not posterior
+            and not r.determined
+            and np.isfinite(r.prior)
+        )
         value, sigma = (r.prior, r.prior_sigma) if keep else (r.value, r.sigma)
         sigma = max(sigma, sigma_floor * abs(value), 1e-9)
-        src = (
-            f"a priori (not determined by {label}: sigma {r.sigma:.3g}, rel. {r.rel_sigma:.2f})"
-            if keep
-            else f"vdmnav identify {label}" + ("" if r.determined else " (NOT DETERMINED)")
-        )
+        if keep:
+            src = f"a priori (not determined by {label}: sigma {r.sigma:.3g}, "
+            src += f"rel. {r.rel_sigma:.2f})"
+        elif r.determined:
+            src = f"vdmnav identify {label}"
+        elif posterior and np.isfinite(r.prior):
+            src = f"vdmnav identify {label} (NOT DETERMINED: posterior, a priori {r.prior:.4g})"
+        else:
+            src = f"vdmnav identify {label} (NOT DETERMINED)"
         table[r.name] = {
             "value": float(f"{value:.6g}"), "sigma": float(f"{sigma:.4g}"),
             "unit": units.get(r.name, "-"), "description": descs.get(r.name, r.name), "source": src,
