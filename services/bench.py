@@ -81,10 +81,14 @@ def proc_usage(pid: int) -> dict[str, float]:
 
 
 def run_graph(
-    flight: Path, speed: float, out_dir: Path, extra: dict[str, list[str]] | None = None
+    flight: Path,
+    speed: float,
+    out_dir: Path,
+    extra: dict[str, list[str]] | None = None,
+    nice: int = 0,
 ) -> dict[str, Any]:
     """One replay through the graph; returns latencies, statuses, resource usage, wall time."""
-    o = GraphOptions(flight, out_dir, speed, free_port(), extra=extra or {})
+    o = GraphOptions(flight, out_dir, speed, free_port(), extra=extra or {}, nice=nice)
     stop = threading.Event()
     usage: dict[str, dict[str, float]] = {}
     with Graph(o) as g:
@@ -167,14 +171,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--gnss-wait", type=float, default=None, help="VDM --gnss-wait [s]")
     p.add_argument("--out-dir", type=Path, default=None, help="graph logs (default: a temp dir)")
     p.add_argument("--json", type=Path, default=None, help="also write the numbers here")
+    p.add_argument("--nice", type=int, default=0, help="niceness of the onboard chain (up --nice)")
     a = p.parse_args(argv)
+    if a.nice:
+        os.setpriority(os.PRIO_PROCESS, 0, a.nice)  # the collector measures at the same priority
     extra = {} if a.gnss_wait is None else {"vdm": ["--gnss-wait", str(a.gnss_wait)]}
     speeds = [float(s) for s in a.speeds.split(",")] if a.what == "speed" else [a.speed]
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for speed in speeds:
             out = (a.out_dir or Path(tmp)) / f"x{speed:g}"
-            res = run_graph(a.flight, speed, out, extra)
+            res = run_graph(a.flight, speed, out, extra, a.nice)
             results.append(res)
             if a.what == "latency":
                 print_latency(res)

@@ -34,6 +34,9 @@ REPO = Path(__file__).resolve().parents[1]
 #: services started before ingest (their liveliness tokens are awaited)
 PEERS = ("recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
 ESTIMATORS = ("giinav", "vdm")
+#: the onboard chain a sample crosses on its way to a solution (``GraphOptions.nice``; the
+#: systemd units give the same processes ``Nice=-10``)
+PRIORITY = ("router", "ingest", "time_sync", "giinav", "vdm")
 #: services whose inbox ``wait_replay`` waits to be drained
 DRAINED = ("giinav", "vdm", "gcs_bridge")  # (the recorder counts status samples: never idle)
 
@@ -52,6 +55,7 @@ class GraphOptions:
     cc: str = "sync"
     giinav_every: int = 2
     extra: dict[str, list[str]] = field(default_factory=dict)
+    nice: int = 0  # niceness of the onboard real-time chain (PRIORITY); < 0 needs CAP_SYS_NICE
 
     @property
     def endpoint(self) -> str:
@@ -131,7 +135,11 @@ class Graph:
 
     def _spawn(self, name: str, argv: list[str], env: dict[str, str]) -> None:
         logf = open(self.o.out_dir / f"{name}.log", "wb")  # noqa: SIM115 (kept for the process)
-        self.procs[name] = subprocess.Popen(argv, cwd=REPO, env=env, stdout=logf, stderr=logf)
+        nice = self.o.nice if name in PRIORITY else 0
+        self.procs[name] = subprocess.Popen(
+            argv, cwd=REPO, env=env, stdout=logf, stderr=logf,
+            preexec_fn=(lambda: os.setpriority(os.PRIO_PROCESS, 0, nice)) if nice else None,
+        )  # fmt: skip
         log.info("started %s (pid %d)", name, self.procs[name].pid)
 
     def _check_running(self) -> None:
@@ -226,6 +234,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--cc", choices=("sync", "log"), default="sync",
                    help="commands re-tagged by time sync (sync) or the log's (log)")  # fmt: skip
     p.add_argument("--exit-after-replay", action="store_true", help="stop when the replay ends")
+    p.add_argument("--nice", type=int, default=0,
+                   help="niceness of router, ingest, time sync, GiiNav, VDM (e.g. -10; < 0 needs "
+                        "root or CAP_SYS_NICE)")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -236,7 +247,7 @@ def run(args: argparse.Namespace) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
     o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
-                     args.platform, args.cc)  # fmt: skip
+                     args.platform, args.cc, nice=args.nice)  # fmt: skip
     with Graph(o) as g:
         g.start(stop)
         print(f"up: graph on {o.endpoint}; logs in {o.out_dir}; Ctrl-C stops")

@@ -57,6 +57,20 @@ def test_units_parse_and_declare_restart_and_ordering() -> None:
         assert f"\n{var}=" in env
 
 
+def test_realtime_chain_runs_at_raised_priority() -> None:
+    """The processes a sample crosses on its way to a solution (``services.up.PRIORITY``, the
+    ones ``vdmnav up --nice`` raises) run at ``Nice=-10``; the recorder does not."""
+    from services.up import PRIORITY
+
+    for unit in SERVICES:
+        name = unit.stem.removeprefix("vdmnav-").replace("-", "_")
+        nice = parse(unit)["Service"].get("Nice")
+        if name in PRIORITY:
+            assert nice is not None and int(nice) < 0, unit.name
+        else:
+            assert nice is None, unit.name
+
+
 @pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="no systemd-analyze here")
 def test_systemd_analyze_verify_is_clean(tmp_path: Path) -> None:
     # install-time paths -> this checkout, so ExecStart and EnvironmentFile resolve
