@@ -111,10 +111,6 @@ def bench_compute(scenario: str, chunk_s: float) -> None:
 def bench_service(scenario: str, speed: float, duration_s: float) -> None:
     """``ingest --sim`` as a subprocess at ``speed``: every IMU sample received, its lateness
     against the paced schedule, CPU and peak memory of the process, SIGTERM -> exit."""
-    import os
-    import time
-
-    import numpy as np
     from svc_helpers import free_port
 
     from shared.zenoh_session import ZenohSettings
@@ -123,6 +119,21 @@ def bench_service(scenario: str, speed: float, duration_s: float) -> None:
     router = zenoh.open(ZenohSettings(mode="router", listen=(ep,), connect=()).to_config())
     peer_cfg = ZenohSettings(mode="peer", listen=("tcp/127.0.0.1:0",), connect=(ep,))
     peer = zenoh.open(peer_cfg.to_config())
+    try:
+        _bench_run(peer, ep, scenario, speed, duration_s)
+    finally:
+        peer.close()
+        router.close()
+
+
+def _bench_run(
+    peer: zenoh.Session, ep: str, scenario: str, speed: float, duration_s: float
+) -> None:
+    import os
+    import time
+
+    import numpy as np
+
     rec: list[tuple[float, int]] = []
 
     def on(s: zenoh.Sample) -> None:
@@ -133,32 +144,33 @@ def bench_service(scenario: str, speed: float, duration_s: float) -> None:
     n_imu = round(duration_s * 100)
     args = ("--sim", scenario, "--speed", str(speed), "--duration", str(duration_s))
     proc = spawn_service("ingest", ep, *args, "--wait-subscribers", "20", "--linger", "5")
-    while len(rec) < n_imu and proc.poll() is None:
-        time.sleep(0.2)
-    time.sleep(0.3)
-    status = query_status(peer, "ingest")
-    proc_dir = Path(f"/proc/{proc.pid}")
-    stat = (proc_dir / "stat").read_text().split()
-    cpu_s = (int(stat[13]) + int(stat[14])) / os.sysconf("SC_CLK_TCK")
-    hwm = next(ln for ln in (proc_dir / "status").read_text().splitlines() if "VmHWM" in ln)
-    t = time.perf_counter()
-    rc, _ = stop_service(proc)
-    t_exit = time.perf_counter() - t
+    try:
+        while len(rec) < n_imu and proc.poll() is None:
+            time.sleep(0.2)
+        time.sleep(0.3)
+        status = query_status(peer, "ingest")
+        proc_dir = Path(f"/proc/{proc.pid}")
+        stat = (proc_dir / "stat").read_text().split()
+        cpu_s = (int(stat[13]) + int(stat[14])) / os.sysconf("SC_CLK_TCK")
+        hwm = next(ln for ln in (proc_dir / "status").read_text().splitlines() if "VmHWM" in ln)
+    finally:
+        t = time.perf_counter()
+        rc, _ = stop_service(proc)
+        t_exit = time.perf_counter() - t
     w = np.array([r[0] for r in rec])
     ts = np.array([r[1] for r in rec], dtype=np.int64)
-    lag = (w - w[0]) - (ts - ts[0]) * 1e-9 / speed
+    flown_s = (ts[-1] - ts[0]) * 1e-9
+    lag = (w - w[0]) - (ts - ts[0]) * 1e-9 / speed if speed > 0 else np.zeros(len(w))
     lag -= np.median(lag)
     print(f"{speed}x, {duration_s:.0f} s of {scenario}: IMU {len(rec)}/{n_imu} received, "
-          f"stamp steps {sorted(set(np.diff(ts).tolist()))} ns; wall {w[-1] - w[0]:.2f} s for "
-          f"{(ts[-1] - ts[0]) * 1e-9 / speed:.2f} s scheduled; arrival vs schedule (median 0): "
+          f"stamp steps {sorted(set(np.diff(ts).tolist()))} ns; wall {w[-1] - w[0]:.2f} s "
+          f"({flown_s / (w[-1] - w[0]):.1f}x real time); arrival vs schedule (median 0): "
           f"p1 {1e3 * np.percentile(lag, 1):.1f} p99 {1e3 * np.percentile(lag, 99):.1f} "
           f"max {1e3 * lag.max():.1f} ms; CPU {cpu_s:.1f} s ({100 * cpu_s / (w[-1] - w[0]):.0f}% "
           f"of a core, with start-up), peak RSS {int(hwm.split()[1]) / 1024:.0f} MB; "
           f"SIGTERM -> exit {1e3 * t_exit:.0f} ms (rc {rc})")  # fmt: skip
     if isinstance(status, Status):
         print("  status:", status.counters, {k: round(v, 2) for k, v in status.metrics.items()})
-    peer.close()
-    router.close()
 
 
 if __name__ == "__main__":
