@@ -19,8 +19,7 @@ plus 24 bytes per integration step (30 min at 100 Hz IMU / 500 Hz integration: ~
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -41,100 +40,15 @@ from shared.messages import (
 from vdm_estimator.sim import layout as L  # noqa: N812
 from vdm_estimator.sim import sensors as sn
 from vdm_estimator.sim.autopilot import NS_AP, S_HCMD
-from vdm_estimator.sim.clocks import ApClock, make_clock, tick_steps, time_sync_samples
-from vdm_estimator.sim.config import TruthModel, load_imu, load_sensors, load_truth, perturb
+from vdm_estimator.sim.clocks import time_sync_samples
 from vdm_estimator.sim.integrate import run_span
-from vdm_estimator.sim.missions import as_array
 from vdm_estimator.sim.output import SOURCE, Item, t0_ns
-from vdm_estimator.sim.runner import (
-    SimSettings,
-    SimulationError,
-    _rngs,
-    autopilot_array,
-    sensors_with_latency,
-)
-from vdm_estimator.sim.scenarios import Scenario, get_scenario, home_lla
-from vdm_estimator.sim.trim import Trim, trim
-from vdm_estimator.sim.wind import wind_series, with_overrides
+from vdm_estimator.sim.runner import Flight, SimSettings, SimulationError, prepare
 
 Arr = np.ndarray
 Keyed = tuple[int, int, int, str, Message]  # (log ns, stream rank, index, suffix, message)
 # stream ranks: the order of messages() (ties in log time keep it)
 R_IMU, R_GNSS, R_BARO, R_AIR, R_RPM, R_CMD, R_SYNC, R_REF = range(8)
-
-
-@dataclass(frozen=True)
-class Flight:
-    """A set-up flight (everything ``simulate`` prepares before its loop)."""
-
-    scenario: Scenario
-    settings: SimSettings
-    model: TruthModel
-    trim: Trim
-    clock: ApClock
-    imu_cfg: dict[str, Any]
-    sensors_cfg: dict[str, Any]
-    wind: Arr  # (n_steps + 1, 3) [m/s]
-    tick: Arr  # (n_steps + 1,) bool
-    AP: Arr
-    legs: Arr
-    h0: float
-    ground: float
-    dt: float  # integration step [s]
-    store_every: int  # integration steps per stored row (IMU sample)
-    n_steps: int
-    duration_s: float
-
-    @property
-    def n_rows(self) -> int:
-        """Stored truth rows of the whole flight (row 0 at t = 0)."""
-        return self.n_steps // self.store_every + 1
-
-    @property
-    def dt_store(self) -> float:
-        """IMU sample period [s]."""
-        return self.store_every * self.dt
-
-    def step_of(self, rate_hz: float) -> int:
-        """Rows between two samples of a stream at ``rate_hz`` (as ``output._every``)."""
-        return int(round(1.0 / (rate_hz * self.dt_store)))
-
-
-def prepare(name: str, settings: SimSettings | None = None) -> Flight:
-    """Set up scenario ``name`` as :func:`~vdm_estimator.sim.runner.simulate` does (the same
-    checks, draws and trim); ``KeyError`` for an unknown scenario, ``ValueError`` for bad
-    settings."""
-    st = settings or SimSettings()
-    sc0 = get_scenario(name)
-    sc = replace(sc0, wind=with_overrides(sc0.wind, st.wind_speed, st.wind_dir_deg, st.turbulence))
-    duration = sc.duration_s if st.duration_s is None else float(st.duration_s)
-    if not duration > 0.0:
-        raise ValueError(f"LiveSim: duration must be > 0 s, got {duration}")
-    model = perturb(load_truth(sc.platform), st.perturbation)
-    imu_cfg = load_imu(st.imu or sc.imu)
-    sens = sensors_with_latency(load_sensors(), st)
-    imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
-    if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
-        raise ValueError(f"LiveSim: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")
-    sim_rate = imu_rate * max(1, math.ceil(st.sim_rate_hz / imu_rate))
-    for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
-        r = float(sens[grp]["rate_hz"])
-        if imu_rate % r:
-            raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
-    dt = 1.0 / sim_rate
-    n_steps = int(round(duration * sim_rate))
-    r_wind, r_clock = _rngs(st.seed, 2)
-    wind = wind_series(sc.wind, n_steps + 1, dt, model.airspeed, r_wind)
-    lat0, lon0, ground = home_lla()
-    h0 = ground + model.height_agl
-    lla0 = np.array([lat0, lon0, h0])
-    tr = trim(model, model.airspeed, lla0, sc.heading0, wind[0])
-    legs = as_array(sc.mission(h0, model.airspeed, sc.scale))
-    AP = autopilot_array(model, tr, lla0, loop_leg=1 if len(legs) > 1 else 0)
-    clock = make_clock(sens["autopilot_clock"], r_clock)
-    tick = tick_steps(clock, n_steps, dt)
-    return Flight(sc, st, model, tr, clock, imu_cfg, sens, wind, tick, AP, legs, h0, ground, dt,
-                  sim_rate // imu_rate, n_steps, duration)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from vdm_estimator.sim.scenarios import Scenario, get_scenario, home_lla
 from vdm_estimator.sim.trim import Trim, trim
 from vdm_estimator.sim.wind import wind_series, with_overrides
 
+Arr = np.ndarray
 SIM_RATE_HZ = 500
 
 
@@ -121,9 +122,48 @@ def _rngs(seed: int, n: int) -> list[np.random.Generator]:
     return [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(n)]
 
 
-def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
-    """Fly scenario ``name``; deterministic in ``settings.seed``. Raises
-    :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario."""
+@dataclass(frozen=True)
+class Flight:
+    """A set-up flight (everything a run needs before its loop)."""
+
+    scenario: Scenario
+    settings: SimSettings
+    model: TruthModel
+    trim: Trim
+    clock: ApClock
+    imu_cfg: dict[str, Any]
+    sensors_cfg: dict[str, Any]
+    wind: Arr  # (n_steps + 1, 3) [m/s]
+    tick: Arr  # (n_steps + 1,) bool
+    AP: Arr
+    legs: Arr
+    h0: float
+    ground: float
+    dt: float  # integration step [s]
+    store_every: int  # integration steps per stored row (IMU sample)
+    n_steps: int
+    duration_s: float
+
+    @property
+    def n_rows(self) -> int:
+        """Stored truth rows of the whole flight (row 0 at t = 0)."""
+        return self.n_steps // self.store_every + 1
+
+    @property
+    def dt_store(self) -> float:
+        """IMU sample period [s]."""
+        return self.store_every * self.dt
+
+    def step_of(self, rate_hz: float) -> int:
+        """Rows between two samples of a stream at ``rate_hz`` (as ``output._every``)."""
+        return int(round(1.0 / (rate_hz * self.dt_store)))
+
+
+def prepare(name: str, settings: SimSettings | None = None) -> Flight:
+    """Set up scenario ``name`` for a run (:func:`simulate` in one loop, or
+    :class:`~vdm_estimator.sim.live.LiveSim` chunk by chunk): checks, wind, trim, mission,
+    autopilot settings and clock; ``KeyError`` for an unknown scenario, ``ValueError`` for bad
+    settings."""
     st = settings or SimSettings()
     sc0 = get_scenario(name)
     sc = replace(sc0, wind=with_overrides(sc0.wind, st.wind_speed, st.wind_dir_deg, st.turbulence))
@@ -136,10 +176,9 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
     if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
         raise ValueError(f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")
-    # integration rate: the smallest multiple of the IMU rate >= the requested one
     sim_rate = imu_rate * max(1, math.ceil(st.sim_rate_hz / imu_rate))
     for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
-        r = float(sens[grp]["rate_hz"])  # type: ignore[index]
+        r = float(sens[grp]["rate_hz"])
         if imu_rate % r:
             raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
     dt = 1.0 / sim_rate
@@ -152,23 +191,30 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
     tr = trim(model, model.airspeed, lla0, sc.heading0, wind[0])
     legs = as_array(sc.mission(h0, model.airspeed, sc.scale))
     AP = autopilot_array(model, tr, lla0, loop_leg=1 if len(legs) > 1 else 0)
-    clock = make_clock(sens["autopilot_clock"], r_clock)  # type: ignore[arg-type]
+    clock = make_clock(sens["autopilot_clock"], r_clock)
     tick = tick_steps(clock, n_steps, dt)
+    return Flight(sc, st, model, tr, clock, imu_cfg, sens, wind, tick, AP, legs, h0, ground, dt,
+                  sim_rate // imu_rate, n_steps, duration)  # fmt: skip
+
+
+def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
+    """Fly scenario ``name``; deterministic in ``settings.seed``. Raises
+    :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario."""
+    f = prepare(name, settings)
     s_ap = np.zeros(NS_AP)
-    s_ap[S_HCMD] = h0
-    store_every = sim_rate // imu_rate
+    s_ap[S_HCMD] = f.h0
     store, cmds, _, status = run_loop(
-        tr.x, tr.u, model.P, AP, legs, s_ap, wind, tick, dt, 1.0 / clock.rate_hz,
-        store_every, ground + 5.0,
+        f.trim.x, f.trim.u, f.model.P, f.AP, f.legs, s_ap, f.wind, f.tick, f.dt,
+        1.0 / f.clock.rate_hz, f.store_every, f.ground + 5.0,
     )  # fmt: skip
     if status != 0:
         t_fail = store[-1, L.ST_T]
         what = "hit the ground" if status == 1 else "diverged numerically"
         raise SimulationError(
-            f"scenario {name!r} seed {st.seed}: aircraft {what} at t={t_fail:.1f} s"
+            f"scenario {name!r} seed {f.settings.seed}: aircraft {what} at t={t_fail:.1f} s"
         )
-    return SimRun(sc, st, model, tr, clock, store, cmds, dt, store_every * dt, imu_cfg, sens,
-                  h0, duration)  # fmt: skip
+    return SimRun(f.scenario, f.settings, f.model, f.trim, f.clock, store, cmds, f.dt,
+                  f.dt_store, f.imu_cfg, f.sensors_cfg, f.h0, f.duration_s)  # fmt: skip
 
 
 def summary(run: SimRun) -> dict[str, float]:
