@@ -2,7 +2,8 @@
 
 Starts, as subprocesses, the onboard router (``tcp/127.0.0.1:<port>``), then the recorder,
 GCS bridge (writing an ``.rrd``), time sync, GiiNav and the VDM estimator as peers of it; waits
-for their liveliness tokens; then ingest replaying a flight (``--speed``). Ctrl-C / SIGTERM
+for their liveliness tokens; then ingest replaying a flight or flying the live simulator
+(``--sim SCENARIO``) at ``--speed``. Ctrl-C / SIGTERM
 stops everything (SIGTERM to each, in reverse start order, router last). With
 ``--exit-after-replay`` it stops by itself once the replay is over and the estimators have
 drained their inboxes.
@@ -46,7 +47,7 @@ class GraphOptions:
     """What ``up`` starts. ``cc``: ``sync`` (ingest sends raw commands, time sync re-tags them)
     or ``log`` (ingest replays the log's GPS-time commands; no time-sync process)."""
 
-    flight: Path
+    flight: Path | None  # flight log ingest replays (None: the live simulator, ``sim``)
     out_dir: Path
     speed: float = 1.0
     port: int = 7447
@@ -56,6 +57,20 @@ class GraphOptions:
     giinav_every: int = 2
     extra: dict[str, list[str]] = field(default_factory=dict)
     nice: int = 0  # niceness of the onboard real-time chain (PRIORITY); < 0 needs CAP_SYS_NICE
+    sim: str | None = None  # live-simulator scenario ingest flies instead of a replay
+    seed: int = 0  # its seed
+    duration_s: float | None = None  # its duration [s] (None: the scenario's)
+
+    def __post_init__(self) -> None:
+        if (self.flight is None) == (self.sim is None):
+            raise ValueError("up: give a flight log to replay or a --sim scenario (one of them)")
+
+    def source_args(self) -> list[str]:
+        """Ingest's source options: ``--replay FLIGHT`` or ``--sim SCENARIO --seed N``."""
+        if self.sim is None:
+            return ["--replay", str(self.flight)]
+        dur = [] if self.duration_s is None else ["--duration", f"{self.duration_s:g}"]
+        return ["--sim", self.sim, "--seed", str(self.seed), *dur]
 
     @property
     def endpoint(self) -> str:
@@ -96,7 +111,7 @@ def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:
     out.append(svc("giinav", "--platform", o.platform, "--publish-every", str(o.giinav_every)))
     out.append(svc("vdm", "--platform", o.platform))
     cc = "off" if o.cc == "sync" else "log"
-    out.append(svc("ingest", "--replay", str(o.flight), "--speed", str(o.speed), "--cc", cc,
+    out.append(svc("ingest", *o.source_args(), "--speed", str(o.speed), "--cc", cc,
                    "--wait-subscribers", "30"))  # fmt: skip
     return out
 
@@ -225,11 +240,14 @@ class Graph:
 def add_parser(subparsers: Any) -> None:
     """``vdmnav up``."""
     p = subparsers.add_parser("up", help="start the whole service graph on loopback")
-    p.add_argument("flight", type=Path, help="flight log (.mcap) for ingest to replay")
+    p.add_argument("flight", type=Path, nargs="?", help="flight log (.mcap) for ingest to replay")
+    p.add_argument("--sim", metavar="SCENARIO", help="fly the live simulator instead (e.g. rtf15)")
+    p.add_argument("--seed", type=int, default=0, help="live simulator seed (default 0)")
+    p.add_argument("--duration", type=float, help="live simulator duration [s] (the scenario's)")
     p.add_argument("--speed", type=float, default=1.0, help="replay speed (default 1)")
     p.add_argument("-o", "--out-dir", type=Path, default=Path("up_out"), help="outputs, logs")
     p.add_argument("--port", type=int, default=7447, help="router port on 127.0.0.1")
-    p.add_argument("--platform", default="tp2", help="platform config")
+    p.add_argument("--platform", help="platform config (default: the --sim scenario's, else tp2)")
     p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id")
     p.add_argument("--cc", choices=("sync", "log"), default="sync",
                    help="commands re-tagged by time sync (sync) or the log's (log)")  # fmt: skip
@@ -246,8 +264,13 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
-                     args.platform, args.cc, nice=args.nice)  # fmt: skip
+    try:
+        o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
+                         args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
+                         sim=args.sim, seed=args.seed, duration_s=args.duration)  # fmt: skip
+    except (ValueError, KeyError) as exc:
+        print(f"vdmnav up: {exc}", file=sys.stderr)
+        return 2
     with Graph(o) as g:
         g.start(stop)
         print(f"up: graph on {o.endpoint}; logs in {o.out_dir}; Ctrl-C stops")
@@ -258,6 +281,15 @@ def run(args: argparse.Namespace) -> int:
         codes = g.stop()
     print("up: stopped " + ", ".join(f"{n}={c}" for n, c in codes.items()))
     return 0 if all(c == 0 for c in codes.values()) else 1
+
+
+def _default_platform(sim: str | None) -> str:
+    """The platform config of a live-simulator scenario (tp2 without one)."""
+    if sim is None:
+        return "tp2"
+    from vdm_estimator.sim.scenarios import get_scenario
+
+    return get_scenario(sim).platform
 
 
 def main() -> int:

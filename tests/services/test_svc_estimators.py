@@ -96,10 +96,13 @@ def _assert_equals_offline(flight: Path, vdm: list) -> None:  # type: ignore[typ
            for a, b in zip(i, j, strict=True)]  # fmt: skip
     # Stated tolerance: the hand-over is the offline runner's (GiiNav receives the sensors in
     # publish order through one subscriber), but commands reach the VDM from another subscriber
-    # in a varying order, so some are late and back-propagated; back-propagation is not
-    # result-neutral in the core (state outside x/P, e.g. the tracked mean wind, is not
-    # restored), and the VDM then coasts through the outage from a slightly different state.
-    # Measured (5 s outage): median 6-8 cm, max 0.46-2.9 m over 4 runs at a load of 5-10.
+    # in a varying order, so some are late and back-propagated (result-neutral in the core
+    # since it restores the bookkeeping outside x/P), but a late command is also used by the
+    # epochs run before it arrived only after the back-propagation, and the outage start
+    # (a Zenoh put) is applied by ingest at a stamp that varies by a few samples.
+    # Measured (5 s outage): median 6-8 cm, max 0.46-2.9 m over 4 runs at a load of 5-10
+    # (before the core restored that bookkeeping); without an outage, on the live simulator,
+    # 0.000 m (tests/services/test_svc_up_sim.py).
     print(
         f"graph vs offline: hand-over {(int(t[0]) - int(raw['t_ns'][0])) / 1e6:+.0f} ms, "
         f"median {np.median(err):.3f} m, max {max(err):.3f} m"

@@ -1,0 +1,74 @@
+"""``vdmnav up --sim``: the whole graph fed by the live simulator instead of a replay.
+
+The live simulator's messages are bit-identical to the one-shot simulator's
+(``tests/sim/test_live.py``), so the VDM solution through the graph is compared with the
+offline runner on the same flight written by ``simulate`` (stated tolerance as in
+``test_svc_estimators``: 6 m; no outage here)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+from svc_helpers import REPO, free_port
+
+from services.demo_graph import NavCollector
+from services.up import Graph, GraphOptions
+from shared import keys
+from shared.earth import lla_to_ned
+from shared.flightlog import read_flight
+from vdm_estimator.config import load_platform_config
+from vdm_estimator.navigate import run_navigation
+from vdm_estimator.sim.output import write_flight
+from vdm_estimator.sim.runner import SimSettings, simulate
+
+DURATION_S, SPEED = 40.0, 8.0
+
+
+def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
+    o = GraphOptions(None, tmp_path, SPEED, free_port(), cc="log", giinav_every=10,
+                     sim="short", seed=3, duration_s=DURATION_S)  # fmt: skip
+    stop = threading.Event()
+    with Graph(o) as g:
+        g.start(stop)
+        assert g.session is not None
+        col = NavCollector(g.session, o.vehicle)
+        while g.procs["ingest"].poll() is None:
+            time.sleep(0.01)
+            col.drain()
+        assert g.wait_replay(stop)
+        col.drain()
+        st_in = g.status("vdm")
+        codes = g.stop()
+    assert all(c == 0 for c in codes.values()), codes
+    assert st_in is not None and st_in.counters["published"] > 100
+    vdm = col.final_vdm()
+    t = np.array([m.t_ns for m in vdm])
+    assert len(vdm) > 100 and np.all(np.diff(t) == 10_000_000)
+    rec = read_flight(o.record)
+    assert rec.count(keys.IMU) == int(DURATION_S * 100)  # 100 Hz IMU, none lost
+    flight = tmp_path / "offline.mcap"
+    write_flight(simulate("short", SimSettings(seed=3, duration_s=DURATION_S)), flight)
+    raw = run_navigation(read_flight(flight).messages(), load_platform_config("tp2"), [])
+    common, i, j = np.intersect1d(raw["t_ns"], t, return_indices=True)
+    assert int(raw["t_ns"][0]) == int(t[0])  # the offline runner's hand-over epoch
+    assert len(common) >= len(t) - 30
+    ref = raw["lla"][i[0]]
+    err = [np.linalg.norm(lla_to_ned(raw["lla"][a], ref) - lla_to_ned(np.array(vdm[b].lla), ref))
+           for a, b in zip(i, j, strict=True)]  # fmt: skip
+    print(f"live sim graph vs offline: median {np.median(err):.3f} m, max {max(err):.3f} m")
+    assert max(err) < 6.0, max(err)
+
+
+def test_up_needs_exactly_one_source(tmp_path: Path) -> None:
+    run = [sys.executable, "-m", "vdm_estimator.cli", "up", "-o", str(tmp_path)]
+    for extra in ([], [str(tmp_path / "f.mcap"), "--sim", "short"]):
+        cp = subprocess.run(run + extra, cwd=REPO, capture_output=True, text=True, timeout=60)
+        assert cp.returncode == 2 and "--sim scenario" in cp.stderr, cp.stderr
+    cp = subprocess.run(run + ["--sim", "nosuch"], cwd=REPO, capture_output=True, text=True,
+                        timeout=60)  # fmt: skip
+    assert cp.returncode == 2 and "unknown scenario" in cp.stderr, cp.stderr
