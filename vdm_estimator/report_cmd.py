@@ -192,6 +192,56 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
     return "\n".join(lines)
 
 
+#: methods of the seed-spread table
+SPREAD_COLUMNS = ("vdm", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor", "wind_hold")
+
+
+def seed_spread_markdown(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) -> list[str]:
+    """The paper-like flights over several seeds: per outage and method the mean horizontal RMS
+    and its range over the seeds [m], then how often the VDM beat coasting and dead reckoning.
+    Outages are matched by case label and start time; a seed lacking one is left out of it."""
+    seeds = sorted(by_seed)
+    rows: dict[tuple[str, float, float], dict[int, dict[str, Any]]] = {}
+    for seed in seeds:
+        for case, res in by_seed[seed]:
+            if case.group != PAPER_GROUP:
+                continue
+            for o in res["outages"]:
+                rows.setdefault((case.label, o["start_s"], o["duration_s"]), {})[seed] = o
+    labels = " | ".join(METHOD_LABELS[c] for c in SPREAD_COLUMNS)
+    lines = [
+        f"## Seed spread (paper-like flights, seeds {', '.join(map(str, seeds))})",
+        "",
+        "Horizontal RMS over the outage [m], mean (min-max) over the seeds: each seed flies the",
+        "same mission with other turbulence, sensor noise and clock draws.",
+        "",
+        f"| case | outage | {labels} |",
+        "|---|---|" + "---:|" * len(SPREAD_COLUMNS),
+    ]
+    wins_ins = wins_dr = n = 0
+    for (label, start, dur), per_seed in rows.items():
+        cells = []
+        for name in SPREAD_COLUMNS:
+            v = [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
+            cells.append(f"{np.mean(v):.0f} ({min(v):.0f}-{max(v):.0f})" if v else "-")
+        lines.append(
+            f"| {label} | {start / 60:.0f}+{dur / 60:.0f} min | " + " | ".join(cells) + " |"
+        )
+        for o in per_seed.values():
+            vdm, ins, dr = _rms(o, "vdm"), _rms(o, "ins"), _rms(o, "dead_reckoning")
+            if vdm is not None and ins is not None and dr is not None:
+                n += 1
+                wins_ins += vdm < ins
+                wins_dr += vdm <= dr
+    if n:
+        lines += [
+            "",
+            f"VDM better than inertial coasting in {wins_ins} of {n} outages, no worse than "
+            f"wind-relative dead reckoning in {wins_dr} of {n}.",
+        ]
+    return lines + [""]
+
+
 PAPER_GROUP = "paper-like flights"
 #: The paper-like flights (issue "Evaluation and reports" section 3).
 PAPER_CASES = (
@@ -239,6 +289,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--only", nargs="*", default=None, help="case labels to run")
     p.add_argument("--no-sensitivity", action="store_true", help="paper-like flights only")
     p.add_argument("--reuse", action="store_true", help="reuse evaluations already in --work")
+    p.add_argument(
+        "--seeds",
+        default="",
+        help="extra seeds for the paper-like flights (e.g. 1,2): adds a seed-spread table "
+        "(flights and solutions in WORK/seed<N>/)",
+    )
     p.set_defaults(func=run)
 
 
@@ -251,8 +307,20 @@ def run(args: argparse.Namespace) -> int:
     for case in cases:
         print(f"== {case.label}")
         results.append((case, run_case(case, work, args.seed, args.duration, args.reuse)))
+    extra = [int(v) for v in str(args.seeds).split(",") if v.strip()]
+    by_seed = {args.seed: results}
+    for seed in extra:
+        paper = [c for c in cases if c.group == PAPER_GROUP]
+        by_seed[seed] = []
+        for case in paper:
+            print(f"== {case.label} (seed {seed})")
+            res = run_case(case, work / f"seed{seed}", seed, args.duration, args.reuse)
+            by_seed[seed].append((case, res))
     command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
+    command += f" --seeds {','.join(map(str, extra))}" if extra else ""
     text = results_markdown(results, command)
+    if extra:
+        text += "\n" + "\n".join(seed_spread_markdown(by_seed))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(text + "\n")
     (work / "results.json").write_text(

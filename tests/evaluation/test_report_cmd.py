@@ -62,3 +62,18 @@ def test_targets_met_and_missed_are_reported() -> None:
     assert "= 3.5 (target <= 2.5): missed" in text
     assert "## sensitivity (base: rtf15)" in text
     assert "| coef error 30% | 6+8 min | 40 / 80 |" in text
+
+
+def test_seed_spread_table_means_ranges_and_counts() -> None:
+    from vdm_estimator.report_cmd import seed_spread_markdown
+
+    s0 = [(PAPER_CASES[1], _result(480.0, vdm=100.0, ins=900.0, dead_reckoning=150.0))]
+    s1 = [(PAPER_CASES[1], _result(480.0, vdm=300.0, ins=200.0, dead_reckoning=250.0))]
+    s2 = [(PAPER_CASES[1], _result(480.0, vdm=200.0, ins=700.0, dead_reckoning=100.0)),
+          (SENSITIVITY_CASES[0], _result(480.0, vdm=1.0, ins=1.0, dead_reckoning=1.0))]  # fmt: skip
+    text = "\n".join(seed_spread_markdown({0: s0, 1: s1, 2: s2}))
+    assert "## Seed spread (paper-like flights, seeds 0, 1, 2)" in text
+    assert "| rtf15 | 6+8 min | 200 (100-300) | - | 600 (200-900) | 167 (100-250) | - | - |" in text
+    assert "coef error" not in text  # sensitivity cases are not in the spread
+    assert "better than inertial coasting in 2 of 3 outages" in text
+    assert "no worse than wind-relative dead reckoning in 1 of 3" in text
