@@ -62,7 +62,6 @@ CLOCK_STREAMS = (keys.IMU, keys.BARO, keys.AIRSPEED, keys.RPM)
 PENDING_MAX = 200_000  # samples kept before the hand-over (~10 min of a 100 Hz IMU graph)
 INIT_QUERY_PERIOD_S = 1.0
 HOLD_MAX_S = 0.05  # a late GNSS sample waits at most this long [s wall] for the next epoch
-SLICE_EPOCHS = 4  # epochs run between two looks at the inbox (about 0.5 ms)
 
 
 class VdmService(Service):
@@ -87,7 +86,6 @@ class VdmService(Service):
         self.now_ns = 0
         self._next_query = 0.0
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
-        self.behind = False  # the last flush left epochs to run (see flush)
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
@@ -181,15 +179,11 @@ class VdmService(Service):
             self.now_ns = max(self.now_ns, msg.t_ns)
 
     def flush(self) -> None:
-        """After a burst of samples: publish the newest epoch, then advance the filter.
+        """After a burst of samples: advance the filter to the flight clock.
 
         GNSS samples are pushed first if their epoch is still ahead (fused in the first pass,
-        no back-propagation). The newest epoch goes out first, predicted on the copy as it
-        stands (without re-seeding it from the manager: the fast path of a sample's latency);
-        then the manager catches up and the copy is re-seeded, in slices of ``SLICE_EPOCHS``
-        that stop as soon as a sample waits in the inbox (the rest runs at the next flush or
-        tick). Late GNSS samples are pushed after an epoch has run, so their back-propagation
-        also runs behind the publication of the newest epoch."""
+        no back-propagation); late ones are pushed after an epoch has been published, so their
+        back-propagation runs in the gap before the next IMU sample rather than delaying it."""
         rm = self.rm
         if rm is None:
             return
@@ -200,45 +194,21 @@ class VdmService(Service):
             else:
                 late.append(item)
         self.held = late
-        pred = self.pred
-        if pred is not None:
-            pred.run(self._newest(rm), self._on_predicted, reseed=False)
-        self.behind = not self._catch_up(rm)
-
-    def _newest(self, rm: ResourceManager) -> int:
-        return (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
-
-    def _catch_up(self, rm: ResourceManager) -> bool:
-        """Run the manager's due epochs and re-seed the predicted copy, slice by slice, until
-        done (True) or a sample waits in the inbox (False)."""
-        while True:
-            n = rm.step(self.now_ns, SLICE_EPOCHS)
-            pushed = bool(n and self.held)
-            if pushed:
-                self.push_held()  # back-propagated by the next step
-            if n < SLICE_EPOCHS and not pushed:
-                break
-            if self.inbox_waiting():
-                return False
-        pred = self.pred
-        if pred is None:
-            return True
-        newest = self._newest(rm)
-        while pred.stale() or pred.k < newest:
-            pred.run(newest, self._on_predicted, max_epochs=SLICE_EPOCHS)
-            if pred.k < newest and self.inbox_waiting():
-                return False
-        return True
+        if rm.step(self.now_ns) and late:
+            self.push_held()
+        if self.pred is not None:
+            newest = (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
+            self.pred.run(newest, self._on_predicted)
 
     def push_held(self) -> None:
-        """Push the held (late) GNSS samples (the manager's next step back-propagates them)."""
+        """Push the held (late) GNSS samples and back-propagate them now."""
         rm = self.rm
         if rm is not None and self.held:
             for item in self.held:
                 rm.push_measurement(*item)
             self.held = []
             self._held_since = None
-            self.behind = True
+            rm.step(self.now_ns)
 
     def _on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         """The filter completed epoch ``k``: on ``nav/vdm`` if no prediction of it went out
@@ -269,15 +239,12 @@ class VdmService(Service):
     # ---- init query, status ------------------------------------------------------------------
     def tick(self) -> None:
         """Between spins: late GNSS samples held for more than ``HOLD_MAX_S`` are pushed (no
-        epoch followed them); work a flush left is finished; GiiNav's queryable is asked for
-        the initial state until known."""
+        epoch followed them); GiiNav's queryable is asked for the initial state until known."""
         if self.held:
             now = time.monotonic()
             self._held_since = self._held_since or now
             if now - self._held_since >= HOLD_MAX_S:
                 self.push_held()
-        if self.behind and self.rm is not None:
-            self.behind = not self._catch_up(self.rm)
         if self.init is not None or time.monotonic() < self._next_query:
             return
         self._next_query = time.monotonic() + INIT_QUERY_PERIOD_S

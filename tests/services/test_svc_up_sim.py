@@ -2,8 +2,12 @@
 
 The live simulator's messages are bit-identical to the one-shot simulator's
 (``tests/sim/test_live.py``), so the VDM solution through the graph is compared with the
-offline runner on the same flight written by ``simulate`` (stated tolerance as in
-``test_svc_estimators``: 6 m; no outage here)."""
+offline runner on the same flight written by ``simulate``, with the outage the graph actually
+applied (the GNSS samples ingest withheld, read back from the recorder), commands re-tagged by
+the time-sync service as in the demo: stated tolerance 6 m as in ``test_svc_estimators``.
+Measured: max 0.05-0.09 m with the 12 s outage. (A service change that published before running
+the manager's epochs diverged by kilometres over rtf15's 8-minute outage through the graph and
+still passed this test: it is not a guard against that; ``make demo`` showed it.)"""
 
 from __future__ import annotations
 
@@ -16,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from svc_helpers import REPO, free_port
 
-from services.demo_graph import NavCollector
+from services.demo_graph import NavCollector, put_outage
 from services.up import Graph, GraphOptions
 from shared import keys
 from shared.earth import lla_to_ned
@@ -26,20 +30,27 @@ from vdm_estimator.navigate import run_navigation
 from vdm_estimator.sim.output import write_flight
 from vdm_estimator.sim.runner import SimSettings, simulate
 
-DURATION_S, SPEED = 40.0, 8.0
+DURATION_S, SPEED, OUTAGE_AT_S, OUTAGE_S = 60.0, 8.0, 40.0, 12.0
 
 
 def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
-    o = GraphOptions(None, tmp_path, SPEED, free_port(), cc="log", giinav_every=10,
+    flight = tmp_path / "offline.mcap"
+    write_flight(simulate("short", SimSettings(seed=3, duration_s=DURATION_S)), flight)
+    t0_ns = read_flight(flight).info.t0_ns
+    o = GraphOptions(None, tmp_path, SPEED, free_port(), cc="sync", giinav_every=10,
                      sim="short", seed=3, duration_s=DURATION_S)  # fmt: skip
     stop = threading.Event()
     with Graph(o) as g:
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
+        injected = False
         while g.procs["ingest"].poll() is None:
             time.sleep(0.01)
             col.drain()
+            if not injected and col.flight_ns >= t0_ns + OUTAGE_AT_S * 1e9:
+                put_outage(g.session, o.vehicle, OUTAGE_S)
+                injected = True
         assert g.wait_replay(stop)
         col.drain()
         st_in = g.status("vdm")
@@ -51,9 +62,11 @@ def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
     assert len(vdm) > 100 and np.all(np.diff(t) == 10_000_000)
     rec = read_flight(o.record)
     assert rec.count(keys.IMU) == int(DURATION_S * 100)  # 100 Hz IMU, none lost
-    flight = tmp_path / "offline.mcap"
-    write_flight(simulate("short", SimSettings(seed=3, duration_s=DURATION_S)), flight)
-    raw = run_navigation(read_flight(flight).messages(), load_platform_config("tp2"), [])
+    ref = np.array([m.t_ns for m in rec.stream(keys.REFERENCE_GNSS_POS)])
+    withheld = np.setdiff1d(ref, [m.t_ns for m in rec.stream(keys.GNSS_POS)])
+    assert injected and 55 <= len(withheld) <= 65, len(withheld)  # 12 s of 5 Hz GNSS
+    window = [(int(withheld.min()), int(withheld.max()) + 1)]
+    raw = run_navigation(read_flight(flight).messages(), load_platform_config("tp2"), window)
     common, i, j = np.intersect1d(raw["t_ns"], t, return_indices=True)
     assert int(raw["t_ns"][0]) == int(t[0])  # the offline runner's hand-over epoch
     assert len(common) >= len(t) - 30
