@@ -253,10 +253,6 @@ class Service:
             if tick is not None:
                 tick()
 
-    def inbox_waiting(self) -> bool:
-        """Whether samples wait in the inbox (a batching service yields its long work to them)."""
-        return not self._inbox.empty()
-
     # ---- status ----------------------------------------------------------------------------
     def count(self, name: str, n: int = 1) -> None:
         """Add ``n`` to a counter (created at 0)."""

@@ -56,46 +56,26 @@ class Predictor:
                 return u
         return self.rm.u0
 
-    def run(
-        self,
-        k_new: int,
-        on_epoch: PredictCallback | None = None,
-        reseed: bool = True,
-        max_epochs: int | None = None,
-    ) -> int:
-        """Predict the epochs after ``max(k, rm.k)`` up to ``k_new`` (at most ``max_epochs`` of
-        them), calling ``on_epoch(j, ekf)`` after each. The copy is re-seeded first if the
-        manager moved (advanced, rolled back or switched layout); with ``reseed=False`` a copy
-        that is still ahead of the manager on the same layout is kept (it lacks only what the
-        manager fused since: the fast path of the service). Returns the epochs predicted."""
+    def run(self, k_new: int, on_epoch: PredictCallback | None = None) -> int:
+        """Predict the epochs after ``max(k, rm.k)`` up to ``k_new``, calling ``on_epoch(j,
+        ekf)`` after each; the copy is re-seeded first if the manager moved (advanced, rolled
+        back or switched layout). Returns the number of epochs predicted."""
+        rm = self.rm
         ekf = self.ekf
-        if self.stale() and (reseed or ekf is None or not self.usable()):
+        if (
+            (rm.k, rm.n_rollbacks) != self._seed
+            or ekf is None
+            or ekf.platform is not rm.ekf.platform
+        ):
             ekf = self._seed_from_manager()
-        assert ekf is not None
         n = 0
-        last = k_new if max_epochs is None else min(k_new, self.k + max_epochs)
-        for j in range(self.k + 1, last + 1):
+        for j in range(self.k + 1, k_new + 1):
             self._epoch(ekf, j)
             n += 1
             if on_epoch is not None:
                 on_epoch(j, ekf)
         self._prune()
         return n
-
-    def stale(self) -> bool:
-        """Whether the manager moved (advanced, rolled back, switched) since the last seed."""
-        ekf = self.ekf
-        return (
-            (self.rm.k, self.rm.n_rollbacks) != self._seed
-            or ekf is None
-            or ekf.platform is not self.rm.ekf.platform
-        )
-
-    def usable(self) -> bool:
-        """Whether a stale copy can still be predicted on: same layout and not behind the
-        manager (the samples of the epochs up to the manager's are pruned)."""
-        ekf = self.ekf
-        return ekf is not None and ekf.platform is self.rm.ekf.platform and self.k >= self.rm.k
 
     def _seed_from_manager(self) -> EKF:
         rm = self.rm

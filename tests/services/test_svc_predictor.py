@@ -34,11 +34,10 @@ def build(fl: SyntheticFlight) -> ResourceManager:
 
 
 def feed(rm: ResourceManager, fl: SyntheticFlight, t_end: int, gnss: bool,
-         pred: Predictor | None = None, t_start: int = 0) -> None:  # fmt: skip
-    """Push the flight's samples stamped in (max(t0, t_start), t_end] (GNSS only if ``gnss``),
-    stepping at each."""
+         pred: Predictor | None = None) -> None:  # fmt: skip
+    """Push the flight's samples stamped <= t_end (GNSS only if ``gnss``), stepping at each."""
     for s, t, m in fl.messages:
-        if t <= max(rm.t0_ns, t_start) or t > t_end:
+        if t <= rm.t0_ns or t > t_end:
             continue
         if s == keys.CC:
             u = np.array(m.u)  # type: ignore[attr-defined]
@@ -114,72 +113,3 @@ def test_handover_by_stamp_not_arrival() -> None:
     assert ho.omega_b is not None and ho.omega_b[0] == pytest.approx(0.03)
     assert ho.tas == 24.0  # the airspeed of the same stamp comes after the IMU offline
     assert [m for _, m in ho.after] == [air_same, cc_late_arrival, imu[4], cc_after]
-
-
-def push_only(rm: ResourceManager, pred: Predictor, fl: SyntheticFlight, t_lo: int, t_hi: int,
-              stream: str) -> None:  # fmt: skip
-    """Push one stream's samples stamped in (t_lo, t_hi] (IMU also to ``pred``), no step."""
-    for s, t, m in fl.messages:
-        if t_lo < t <= t_hi and s in STREAMS and STREAMS[s] == stream:
-            z, R = rm.streams[stream].sensor.measurement(m)
-            rm.push_measurement(stream, t, z, R)
-            if stream == "imu":
-                pred.add_measurement(stream, t, z, R)
-
-
-def test_stale_copy_is_kept_without_reseed_and_slices_add_up(flight: SyntheticFlight) -> None:
-    """The service's fast path predicts on the copy as it stands (``reseed=False``) after the
-    manager moved, while the copy is still ahead of it; ``max_epochs`` slices the work and a
-    later re-seed catches up. A copy the manager overtook is re-seeded even on the fast path."""
-    rm = build(flight)
-    pred = Predictor(rm)
-    t_g, t_a, t_b = (int(flight.t_ns[i]) for i in (95, 120, 130))
-    feed(rm, flight, t_g, gnss=True, pred=pred)
-    feed(rm, flight, t_a, gnss=False, pred=pred, t_start=t_g)  # the manager waits for GNSS
-    new_a, new_b = ((t - rm.t0_ns) // rm.period_ns for t in (t_a, t_b))
-    k_wait = rm.k
-    assert pred.run(new_a) == new_a - k_wait > 10  # seeded, ahead of the waiting manager
-    assert pred.ekf is not None
-    for g in ("gnss_pos", "gnss_vel"):
-        push_only(rm, pred, flight, t_g, t_a, g)
-    rm.step(t_a)  # the GNSS came: the manager moves, not past the copy
-    assert k_wait < rm.k <= pred.k and pred.stale() and pred.usable()
-    push_only(rm, pred, flight, t_a, t_b, "imu")
-    x_copy, k0 = pred.ekf.x.copy(), pred.k
-    assert pred.run(new_b, reseed=False, max_epochs=3) == 3
-    assert pred.k == k0 + 3 and pred.stale()  # still the old seed, three epochs on
-    assert not np.array_equal(pred.ekf.x, x_copy)
-    n = 0
-    while pred.stale() or pred.k < new_b:
-        n += pred.run(new_b, max_epochs=4)
-    assert pred.k == new_b and not pred.stale() and n == new_b - rm.k
-    t_c = int(flight.t_ns[160])
-    feed(rm, flight, t_c, gnss=True, pred=pred, t_start=t_b)  # the manager overtakes the copy
-    assert rm.k > pred.k and pred.stale() and not pred.usable()
-    new_c = (t_c - rm.t0_ns) // rm.period_ns
-    assert pred.run(new_c, reseed=False) == new_c - rm.k
-    assert not pred.stale()
-
-
-def test_sliced_manager_steps_equal_one_step(flight: SyntheticFlight) -> None:
-    """``ResourceManager.step(now, max_epochs)`` in slices runs the same epochs as one call."""
-    t_end = int(flight.t_ns[300])
-    rm1, rm2 = build(flight), build(flight)
-    for rm, sliced in ((rm1, False), (rm2, True)):
-        for s, t, m in flight.messages:
-            if t <= rm.t0_ns or t > t_end:
-                continue
-            if s == keys.CC:
-                rm.push_command(t, np.array(m.u))  # type: ignore[attr-defined]
-            elif s in STREAMS:
-                z, R = rm.streams[STREAMS[s]].sensor.measurement(m)
-                rm.push_measurement(STREAMS[s], t, z, R)
-        if sliced:
-            counts = []
-            while (n := rm.step(t_end, max_epochs=7)) > 0:
-                counts.append(n)
-            assert len(counts) > 3 and max(counts) == 7
-        else:
-            rm.step(t_end)
-    assert rm1.k == rm2.k > 0
-    assert np.array_equal(rm1.ekf.x, rm2.ekf.x) and np.array_equal(rm1.ekf.P, rm2.ekf.P)

@@ -235,10 +235,8 @@ class ResourceManager:
         return res
 
     # ----------------------------------------------------------------- processing
-    def step(self, now_ns: int, max_epochs: int | None = None) -> int:
-        """Advance the filter as far as ``now_ns`` and the timers allow, by at most
-        ``max_epochs`` epochs (None: no limit; a pending back-propagation always runs whole);
-        returns the epochs run."""
+    def step(self, now_ns: int) -> int:
+        """Advance the filter as far as ``now_ns`` and the timers allow; returns epochs run."""
         with self.lock:
             if self._rollback is not None:
                 self._back_propagate(self._rollback)
@@ -247,7 +245,7 @@ class ResourceManager:
             if self.t0_ns + (self.k + 1) * self.period_ns > now_ns:
                 return 0  # next epoch not reached (the usual case between IMU samples)
             timers = [s.timer for s in self.streams.values()]
-            while max_epochs is None or n < max_epochs:
+            while True:
                 j = self.k + 1
                 t_j = self.t0_ns + j * self.period_ns
                 if t_j > now_ns:
