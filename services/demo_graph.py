@@ -113,6 +113,20 @@ def put_outage(session: zenoh.Session, vehicle: str, duration_s: float) -> None:
                 congestion_control=zenoh.CongestionControl.BLOCK)  # fmt: skip
 
 
+def collect_with_outage(g: Graph, col: NavCollector, at_ns: int, outage_s: float) -> bool:
+    """Collect solutions while ingest runs; put an outage of ``outage_s`` flight seconds once the
+    flight clock reaches ``at_ns``. Returns whether it was put."""
+    assert g.session is not None
+    injected = False
+    while g.procs["ingest"].poll() is None:
+        time.sleep(0.01)
+        col.drain()
+        if not injected and col.flight_ns >= at_ns:
+            put_outage(g.session, g.o.vehicle, outage_s)
+            injected = True
+    return injected
+
+
 def run_graph_demo(
     flight: Path,
     out_dir: Path,
@@ -139,13 +153,7 @@ def run_graph_demo(
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
-        injected = False
-        while g.procs["ingest"].poll() is None:
-            time.sleep(0.01)
-            col.drain()
-            if not injected and col.flight_ns - info.t0_ns >= outage_at_s * 1e9:
-                put_outage(g.session, o.vehicle, outage_s)
-                injected = True
+        collect_with_outage(g, col, info.t0_ns + round(outage_at_s * 1e9), outage_s)
         g.wait_replay(stop)
         col.drain()
         dropped = g.dropped()

@@ -6,8 +6,11 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 import time
+from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -64,3 +67,22 @@ def matching(pub: object) -> bool:
     """Whether a publisher has matching subscribers."""
     status = pub.matching_status  # type: ignore[attr-defined]
     return bool(getattr(status, "matching", status))
+
+
+class StampCollector:
+    """A subscriber on every key of the default vehicle: the stamps (``t_ns``) of the samples
+    received, by key suffix, in arrival order (``seen``, guarded by ``lock``)."""
+
+    def __init__(self, session: Any) -> None:
+        from shared import keys
+        from shared.messages import decode
+
+        self.seen: defaultdict[str, list[int]] = defaultdict(list)
+        self.lock = threading.Lock()
+
+        def on(sample: Any) -> None:
+            msg = decode(sample.payload.to_bytes())
+            with self.lock:
+                self.seen[keys.suffix_of(str(sample.key_expr))].append(msg.t_ns)
+
+        self._sub = session.declare_subscriber(keys.key("**"), on)

@@ -5,13 +5,11 @@ their rates, an outage put withholds ``sensor/gnss`` but not ``reference/gnss``,
 from __future__ import annotations
 
 import argparse
-import threading
-from collections import defaultdict
 from pathlib import Path
 
 import pytest
 import zenoh
-from svc_helpers import query_status, spawn_service, stop_service, wait_for
+from svc_helpers import StampCollector, query_status, spawn_service, stop_service, wait_for
 
 from services.ingest.sim_source import settings_of
 from services.outage import outage_command, send
@@ -30,15 +28,8 @@ def _steps(stamps: list[int]) -> set[int]:
 def test_sim_source_streams_outage_and_sigterm(
     session: zenoh.Session, router_endpoint: str
 ) -> None:
-    seen: dict[str, list[int]] = defaultdict(list)
-    lock = threading.Lock()
-
-    def on(sample: zenoh.Sample) -> None:
-        msg = decode(sample.payload.to_bytes())
-        with lock:
-            seen[keys.suffix_of(str(sample.key_expr))].append(msg.t_ns)
-
-    _sub = session.declare_subscriber(keys.key("**"), on)
+    col = StampCollector(session)
+    seen, lock = col.seen, col.lock
     args = ("--sim", "short", "--seed", "2", "--speed", "5", "--duration", "20")
     proc = spawn_service("ingest", router_endpoint, *args, "--wait-subscribers", "20")
     try:

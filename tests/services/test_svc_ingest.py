@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import threading
-from collections import defaultdict
 
 import pytest
 import zenoh
-from svc_helpers import wait_for
+from svc_helpers import StampCollector, wait_for
 from synth import T0, flight
 
 from services.ingest.gate import OutageGate, route
 from services.ingest.service import Ingest, replay
 from services.outage import outage_command, send
 from shared import keys
-from shared.messages import GnssOutageCommand, decode
+from shared.messages import GnssOutageCommand
 from shared.service import ServiceConfig
 from shared.zenoh_session import ZenohSettings
 
@@ -38,15 +37,8 @@ def test_gate_duration_counts_flight_time() -> None:
 
 
 def test_replay_with_outage_put(session: zenoh.Session, client_settings: ZenohSettings) -> None:
-    seen: dict[str, list[int]] = defaultdict(list)
-    lock = threading.Lock()
-
-    def on(sample: zenoh.Sample) -> None:
-        msg = decode(sample.payload.to_bytes())
-        with lock:
-            seen[keys.suffix_of(str(sample.key_expr))].append(msg.t_ns)
-
-    _sub = session.declare_subscriber(keys.key("**"), on)
+    col = StampCollector(session)  # kept: its subscriber lives as long as it does
+    seen = col.seen
     config = ServiceConfig(name="ingest", zenoh=client_settings)
     svc_session = zenoh.open(client_settings.to_config())
     with svc_session, Ingest(svc_session, config) as svc:

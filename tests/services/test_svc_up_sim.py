@@ -14,13 +14,12 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
 from svc_helpers import REPO, free_port
 
-from services.demo_graph import NavCollector, put_outage
+from services.demo_graph import NavCollector, collect_with_outage
 from services.up import Graph, GraphOptions
 from shared import keys
 from shared.earth import lla_to_ned
@@ -44,13 +43,7 @@ def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
-        injected = False
-        while g.procs["ingest"].poll() is None:
-            time.sleep(0.01)
-            col.drain()
-            if not injected and col.flight_ns >= t0_ns + OUTAGE_AT_S * 1e9:
-                put_outage(g.session, o.vehicle, OUTAGE_S)
-                injected = True
+        injected = collect_with_outage(g, col, t0_ns + round(OUTAGE_AT_S * 1e9), OUTAGE_S)
         assert g.wait_replay(stop)
         col.drain()
         st_in = g.status("vdm")
