@@ -141,9 +141,12 @@ filter:
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}
     vertical_sigma: {value: 1.0, unit: m/s, min: 0, max: 20, description: "vertical gust 1-sigma (Gauss-Markov about zero)", source: "between Dryden light (0.7) and moderate (1.4)"}
     vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V = 50 m / 25 m/s"}
-    mean_tau_s: {value: 60.0, unit: s, min: 0.1, max: 10000, description: "averaging time of the tracked mean horizontal wind", source: "tuned"}
+    mean_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "random walk of the mean horizontal wind state (the gusts decay to it; its uncertainty is in P)", source: "chosen: the simulated mean wind moves ~1.5 m/s over 900 s (0.6 m/s per minute at most); docs/estimator.md round 5"}
     coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "tuned: = the gust drive sqrt(2 sigma^2/tau) = 0.4, i.e. the gusts stay free while coasting (rtf15 458 -> 352 m, off13 70 -> 66 m; docs/estimator.md round 3)"}
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
+  # Coefficient dynamics (vdm_estimator/platforms/tuning.py CoefficientModel; docs/estimator.md round 5).
+  coefficient_model:
+    tau_s: {value: 600.0, unit: s, min: 0, max: 1000000, description: "Gauss-Markov time constant of the coefficients toward their priors (0: random walk coef_rel); held and considered (Schmidt) while coasting", source: "chosen: the paper's 10-min calibration window"}
   recovery:
     after_s: {value: 5.0, unit: s, min: 0, max: 600, description: "consecutive GNSS gate rejections this long -> reset the observed block and force-fuse (0: off)", source: "chosen, PX4-style reset"}
   init:

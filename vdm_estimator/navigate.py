@@ -24,7 +24,8 @@ from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSampl
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.core.manager import ResourceManager
 from vdm_estimator.core.model import Arr
-from vdm_estimator.core.vdm import build_vdm
+from vdm_estimator.core.timers import TimerStats
+from vdm_estimator.core.vdm import build_vdm, reset_vdm
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.navigator import GiiNav
 from vdm_estimator.outages import in_outage, parse_outage
@@ -77,14 +78,19 @@ class _Recorder:
     step_wall_s: list[float] = field(default_factory=list)
     gii: list[tuple[int, Arr, Arr, Arr, Arr]] = field(default_factory=list)
     n_imu: int = 0
+    t_first_ns: int | None = None  # epoch 0 of the first filter (a reset starts a new one)
+    n_health_resets: int = 0
 
     def on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         x, P = rm.ekf.x, rm.ekf.P
+        if self.t_first_ns is None:
+            self.t_first_ns = rm.t0_ns
+        k = round((rm.t_ns - self.t_first_ns) / rm.period_ns)
         b, i = divmod(k, _BLOCK)
-        while b >= len(self.blocks):  # x, diag(P), [t_ns, n_state] (n_state 0: not recorded)
+        while b >= len(self.blocks):  # x, diag(P), [t_ns, n_state, health flags, mode]
             self.blocks.append((np.full((_BLOCK, N_PAD_X), np.nan),
                                 np.full((_BLOCK, N_PAD_DX), np.nan),
-                                np.zeros((_BLOCK, 2), np.int64)))  # fmt: skip
+                                np.zeros((_BLOCK, 4), np.int64)))  # fmt: skip
         bx, bp, bt = self.blocks[b]
         n, m = x.shape[0], P.shape[0]
         bx[i, :n] = x
@@ -93,18 +99,21 @@ class _Recorder:
             bx[i, n:] = np.nan
             bp[i, m:] = np.nan
         bt[i, 0], bt[i, 1] = rm.t_ns, n
+        hs = rm.health_status
+        bt[i, 2] = 0 if hs is None else hs.flags
+        bt[i, 3] = int(rm.ekf.coasting) | (self.n_health_resets << 1)
 
-    def arrays(self) -> tuple[Arr, Arr, npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+    def arrays(self) -> tuple[Arr, Arr, npt.NDArray[np.int64]]:
         """Recorded epochs in epoch order: state (K, N_PAD_X), covariance diagonal
-        (K, N_PAD_DX), t_ns (K,), n_state (K,)."""
+        (K, N_PAD_DX), and (K, 4) columns t_ns, n_state, health flags, mode (bit 0 coasting,
+        the rest the number of health resets so far)."""
         if not self.blocks:
-            e = np.zeros(0, np.int64)
-            return np.zeros((0, N_PAD_X)), np.zeros((0, N_PAD_DX)), e, e
+            return np.zeros((0, N_PAD_X)), np.zeros((0, N_PAD_DX)), np.zeros((0, 4), np.int64)
         tn = np.concatenate([bt for _, _, bt in self.blocks])
         ks = np.nonzero(tn[:, 1])[0]
         x = np.concatenate([bx for bx, _, _ in self.blocks])[ks]
         pd = np.concatenate([bp for _, bp, _ in self.blocks])[ks]
-        return x, pd, tn[ks, 0].copy(), tn[ks, 1].copy()
+        return x, pd, tn[ks].copy()
 
 
 def run_navigation(
@@ -126,6 +135,8 @@ def run_navigation(
     tas_last: float | None = None
     t_wall0 = time.perf_counter()
     now = 0
+    resets: list[tuple[int, int]] = []  # (t_ns, health flags) of each health reset
+    retired: list[ResourceManager] = []  # filters replaced by a reset (their counters)
     for suffix, now, msg in messages:
         if suffix in GNSS and in_outage(msg.t_ns, outages):
             continue
@@ -154,10 +165,22 @@ def run_navigation(
                 rec.step_t_ns.append(now)
                 rec.step_epochs.append(n)
                 rec.step_wall_s.append(time.perf_counter() - t)
+            hs = rm.health_status
+            if hs is not None and hs.reset_requested and gii.aligned and u_last is not None:
+                w_last = None if omega_last is None else np.array(omega_last)
+                old = rm
+                rm = reset_vdm(old, cfg, gii.initial_state_for_vdm(), u_last, w_last, tas_last,
+                               vdm_sensors, reduce_after_s)  # fmt: skip
+                rm.on_epoch = rec.on_epoch
+                rec.n_health_resets += 1
+                resets.append((old.t_ns, hs.flags))
+                retired.append(old)
     if rm is not None:  # flush: let the timers of the last samples run out
         wait = max(s.timer.wait_ns for s in rm.streams.values())
         rm.step(now + wait)
-    return _solution(rec, rm, time.perf_counter() - t_wall0)
+    out = _solution(rec, rm, time.perf_counter() - t_wall0, retired)
+    out["health_resets"] = np.array(resets, np.int64).reshape(-1, 2)
+    return out
 
 
 def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
@@ -177,14 +200,19 @@ def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
         gii.process_airspeed(msg.t_ns, msg.tas_mps)
 
 
-def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict[str, Any]:
-    x, pd, t_ns, n_state = rec.arrays()
+def _solution(
+    rec: _Recorder, rm: ResourceManager | None, wall_s: float, retired: list[ResourceManager]
+) -> dict[str, Any]:
+    x, pd, cols = rec.arrays()
+    t_ns, n_state = cols[:, 0].copy(), cols[:, 1].copy()
     g = rec.gii
     out: dict[str, Any] = {
         "t_ns": t_ns,
         "state": x,
         "cov_diag": pd,
         "n_state": n_state,
+        "health": cols[:, 2].copy(),
+        "mode": cols[:, 3].copy(),
         "lla": x[:, 0:3],
         "v_n": x[:, 3:6],
         "q_nb": x[:, 6:10],
@@ -199,15 +227,26 @@ def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict
         "giinav_sigma_pos": np.array([r[4] for r in g]).reshape(-1, 3),
     }
     if rm is not None:
-        st = rm.stats()
+        st = _merged_stats([*retired, rm])
         out["stats_names"] = np.array(list(st))
         out["stats"] = np.array(
             [[s.received, s.late, s.too_old, s.duplicate, s.accepted, s.rejected, s.missed]
              for s in st.values()], np.int64)  # fmt: skip
         out["stats_full"] = {k: dataclasses.asdict(v) for k, v in st.items()}
-        out["n_resets"] = int(getattr(rm.ekf, "n_resets", 0))
+        out["n_resets"] = sum(int(getattr(r.ekf, "n_resets", 0)) for r in [*retired, rm])
         out["switch_epochs"] = np.array([k for k, _ in rm.switch_log], np.int64)
         out["n_rollbacks"] = np.array(rm.n_rollbacks)
+    return out
+
+
+def _merged_stats(rms: list[ResourceManager]) -> dict[str, TimerStats]:
+    """Stream counters summed over the filters of a run (a health reset starts a new one)."""
+    out: dict[str, TimerStats] = {}
+    for r in rms:
+        for name, st in r.stats().items():
+            acc = out.setdefault(name, TimerStats())
+            for f in dataclasses.fields(TimerStats):
+                setattr(acc, f.name, getattr(acc, f.name) + getattr(st, f.name))
     return out
 
 

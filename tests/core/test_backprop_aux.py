@@ -1,5 +1,6 @@
-"""Back-propagation restores the filter's bookkeeping outside x and P (the platform's tracked
-mean wind, the aiding/rejection state): late GNSS then gives the on-time trajectory exactly."""
+"""Back-propagation restores the filter's bookkeeping outside x and P (the aiding/rejection
+state) and the mean-wind state with its covariance: late GNSS then gives the on-time trajectory
+and covariance exactly."""
 
 from __future__ import annotations
 
@@ -11,11 +12,11 @@ from vdm_estimator.core.synthetic import SyntheticFlight
 from .test_scenarios import S, flight, run_vdm  # noqa: F401  (flight is a fixture)
 
 
-def test_late_gnss_reproduces_on_time_run_including_tracked_mean_wind(
+def test_late_gnss_reproduces_on_time_run_state_and_covariance(
     flight: SyntheticFlight,  # noqa: F811
 ) -> None:
-    # Given the default TP2 tuning (Gauss-Markov gust wind about a tracked mean, kept outside
-    # the state) and GNSS delivered 100-300 ms late, shuffled
+    # Given the default TP2 tuning (Gauss-Markov gust wind about the mean-wind state) and GNSS
+    # delivered 100-300 ms late, shuffled
     rng = np.random.default_rng(2)
     lag = {t: int(rng.uniform(0.1, 0.3) * S) for _, t, _ in flight.messages}
 
@@ -25,12 +26,13 @@ def test_late_gnss_reproduces_on_time_run_including_tracked_mean_wind(
     # When the on-time and the late run are compared
     a, sa = run_vdm(flight, t_end_s=20.0)
     b, sb = run_vdm(flight, late, t_end_s=20.0, gnss_wait_s=0.05)
-    # Then the late one back-propagated, and both end in the same state and tracked mean wind
+    # Then the late one back-propagated, and both end in the same state, mean wind and P
     assert b.n_rollbacks > 50
-    assert np.isfinite(a.ekf.platform.wind_mean).all()  # type: ignore[attr-defined]
     common = sorted(set(sa) & set(sb))
     d = max(float(np.linalg.norm(earth.lla_to_ned(sa[k][:3], sb[k][:3]))) for k in common[-500:])
     assert d < 1e-3
-    wa = a.ekf.platform.wind_mean  # type: ignore[attr-defined]
-    wb = b.ekf.platform.wind_mean  # type: ignore[attr-defined]
-    assert np.allclose(wa, wb, atol=1e-6)
+    assert a.k == b.k
+    wm = a.ekf.platform.layout.sx("wind_mean")  # type: ignore[attr-defined]
+    assert np.isfinite(a.ekf.x[wm]).all()
+    assert np.allclose(a.ekf.x[wm], b.ekf.x[wm], atol=1e-6)
+    assert np.allclose(a.ekf.P, b.ekf.P, rtol=1e-6, atol=1e-12)

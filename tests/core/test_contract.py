@@ -71,21 +71,39 @@ def test_platform_contract(name: str, reduced: bool) -> None:
     pl.retract(x, dx, out)
     assert np.linalg.norm(out[pl.quat]) == pytest.approx(1.0, abs=1e-12)
     assert np.allclose(pl.local(out, x), dx, atol=1e-9)
-    # F matches a finite difference of f through the retraction (a few columns)
-    eps = 1e-6
-    for j in rng.choice(pl.n_dx, 6, replace=False):
-        e = np.zeros(pl.n_dx)
-        e[j] = eps
-        xp, xm, fp, fm = np.zeros(pl.n_x), np.zeros(pl.n_x), np.zeros(pl.n_x), np.zeros(pl.n_x)
-        pl.retract(x, e, xp)
-        pl.retract(x, -e, xm)
-        # propagate both a short time and compare error-state growth
-        dt = 1e-4
-        pl.f(xp, u, fp)
-        pl.f(xm, u, fm)
-        x1, xp1, xm1 = x + dt * xd, xp + dt * fp, xm + dt * fm
-        col = (pl.local(xp1, x1) - pl.local(xm1, x1) - 2 * e) / (2 * eps * dt)
-        assert np.allclose(col, F[:, j], rtol=1e-2, atol=1e-3 * (1 + np.abs(F[:, j]).max()))
+    # F matches a finite difference of f through the retraction (a few columns, always the
+    # position, velocity, wind and mean-wind ones). The position rows are checked with a larger
+    # step: a position (lat/lon in rad) resolves ~1e-9 m, so eps * dt must be well above that.
+    pos = L_rows(pl, "pos")
+    cols = {*rng.choice(pl.n_dx, 6, replace=False), *L_rows(pl, "pos"), *L_rows(pl, "vel"),
+            *L_rows(pl, "wind"), *L_rows(pl, "wind_mean")}  # fmt: skip
+    for j in sorted(int(c) for c in cols):
+        fine = _fd_column(pl, x, u, xd, j, eps=1e-6, dt=1e-4)
+        coarse = _fd_column(pl, x, u, xd, j, eps=1e-2, dt=1e-2)
+        col = fine.copy()
+        col[pos] = coarse[pos]
+        tol = 1e-3 * (1 + np.abs(F[:, j]).max())
+        assert np.allclose(col, F[:, j], rtol=1e-2, atol=tol), (j, col - F[:, j])
+
+
+def L_rows(pl: VdmPlatform, block: str) -> list[int]:
+    s = pl.layout.sdx(block)
+    return list(range(s.start, s.stop))
+
+
+def _fd_column(
+    pl: VdmPlatform, x: np.ndarray, u: np.ndarray, xd: np.ndarray, j: int, eps: float, dt: float
+) -> np.ndarray:
+    """Column j of F by central differences of the error-state growth over dt."""
+    e = np.zeros(pl.n_dx)
+    e[j] = eps
+    xp, xm, fp, fm = np.zeros(pl.n_x), np.zeros(pl.n_x), np.zeros(pl.n_x), np.zeros(pl.n_x)
+    pl.retract(x, e, xp)
+    pl.retract(x, -e, xm)
+    pl.f(xp, u, fp)
+    pl.f(xm, u, fm)
+    x1, xp1, xm1 = x + dt * xd, xp + dt * fp, xm + dt * fm
+    return (pl.local(xp1, x1) - pl.local(xm1, x1) - 2 * e) / (2 * eps * dt)
 
 
 @pytest.mark.parametrize("pname", list(PLATFORMS))

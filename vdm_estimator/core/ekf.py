@@ -64,6 +64,11 @@ class EKF:
         self._q0 = -1 if platform.quat is None else int(platform.quat.start)
         self._constrain = getattr(platform, "constrain", None)  # optional platform hook
         self._qc_coast = getattr(platform, "qc_coast", platform.qc)  # Qc while coasting
+        # gain mask while coasting (0: consider element, Schmidt update) and the platform's
+        # coasting hook (coefficients held); a toy platform may have neither
+        self._mask_aided = np.ones(n_dx)
+        self._mask_coast = np.asarray(getattr(platform, "coast_gain_mask", self._mask_aided))
+        self._hold = getattr(platform, "hold_coefficients", None)
         self._x_good = self.x.copy()
         self._P_good = self.P.copy()
         if not hasattr(self, "coasting"):
@@ -78,6 +83,8 @@ class EKF:
     def predict(self, u: Arr, dt: float) -> None:
         """Propagate ``x``, ``P`` over ``dt`` [s] with command ``u`` held (VDMNav eq. (1)-(6))."""
         pl, x, k, xt = self.platform, self.x, self._k, self._xt
+        if self._hold is not None:
+            self._hold(self.coasting)
         # covariance Jacobians at the start of the step
         pl.F(x, u, self._F)
         pl.G(x, u, self._G)
@@ -93,6 +100,11 @@ class EKF:
         qc = self._qc_coast if self.coasting else pl.qc
         covariance_predict(self.P, self._F, self._G, qc, dt)
         self._guard()
+
+    def mark_good(self) -> None:
+        """Take the current ``(x, P)`` as the guard's last finite state (after a rollback)."""
+        self._x_good[:] = self.x
+        self._P_good[:] = self.P
 
     def _guard(self) -> None:
         """Numerical guard: a non-finite state or covariance diagonal is replaced by the last
@@ -114,7 +126,8 @@ class EKF:
         the normalised innovation squared exceeds ``sensor.gate`` (unless ``force``).
         """
         sensor.observe(self.x, u, z, y, H)
-        ok, nis = joseph_update(self.P, H, R, y, float(sensor.gate), force, self._dx)
+        mask = self._mask_coast if self.coasting else self._mask_aided
+        ok, nis = joseph_update(self.P, H, R, y, float(sensor.gate), force, self._dx, mask)
         if not ok:
             return UpdateResult(False, nis)
         self.platform.retract(self.x, self._dx, self._x_new)

@@ -103,17 +103,39 @@ def initial_state(
         names = platform.model.coef_names
         x[L.sx("coef")] = [prior[n].value for n in names]
         P[L.sdx("coef"), L.sdx("coef")] = np.diag([prior[n].sigma ** 2 for n in names])
-    wsig = cfg.filter.init_wind_sigma
+    _init_wind(platform, nav, x, P, tas)
+    _cap_block(P, L.sdx("bias_w"), platform.tuning.init.bias_w_sigma_max)
+    return x, 0.5 * (P + P.T)
+
+
+def _init_wind(
+    platform: VdmPlatform, nav: ConventionalState, x: Arr, P: Arr, tas: float | None
+) -> None:
+    """Wind and mean wind. The conventional (or airspeed-derived) wind ``w`` with covariance
+    ``C`` initialises the mean ``wm = w_NE`` with ``Cov(wm) = C_NE``; the gust ``w - wm`` is
+    independent of it with the Gauss-Markov sigma, so ``Cov(w_NE) = C_NE + sigma_g^2 I`` and
+    ``Cov(w_NE, wm) = C_NE``."""
+    L, wsig = platform.layout, platform.cfg.filter.init_wind_sigma
     if nav.wind_n is not None:
         x[L.sx("wind")] = nav.wind_n
-        wc = nav.wind_cov if nav.wind_cov is not None else np.eye(3) * wsig * wsig
-        P[L.sdx("wind"), L.sdx("wind")] = wc
+        wc = np.asarray(nav.wind_cov if nav.wind_cov is not None else np.eye(3) * wsig * wsig)
     else:
         if tas is not None:
             x[L.sx("wind")] = np.asarray(nav.v_n) - quat_to_dcm(x[L.sx("quat")]) @ [tas, 0.0, 0.0]
-        P[L.sdx("wind"), L.sdx("wind")] = np.eye(3) * wsig * wsig
-    _cap_block(P, L.sdx("bias_w"), platform.tuning.init.bias_w_sigma_max)
-    return x, 0.5 * (P + P.T)
+        wc = np.eye(3) * wsig * wsig
+    sw, sm = L.sdx("wind"), L.sdx("wind_mean")
+    w0 = sw.start
+    x[L.sx("wind_mean")] = x[L.sx("wind")][:2]
+    P[sw, sw] = wc
+    g2 = (
+        platform.tuning.wind.horizontal_sigma**2
+        if platform.tuning.wind.horizontal_tau_s > 0
+        else 0.0
+    )
+    P[w0 : w0 + 2, w0 : w0 + 2] += g2 * np.eye(2)
+    P[sm, sm] = wc[:2, :2]
+    P[w0 : w0 + 2, sm] = wc[:2, :2]
+    P[sm, w0 : w0 + 2] = wc[:2, :2]
 
 
 def _cap_block(P: Arr, block: slice, sigma_max: float) -> None:

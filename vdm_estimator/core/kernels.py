@@ -11,9 +11,13 @@ Arr = npt.NDArray[np.float64]
 
 @numba.njit(cache=True)
 def joseph_update(
-    P: Arr, H: Arr, R: Arr, y: Arr, gate: float, force: bool, dx_out: Arr
+    P: Arr, H: Arr, R: Arr, y: Arr, gate: float, force: bool, dx_out: Arr, gain_mask: Arr
 ) -> tuple[bool, float]:  # pragma: no cover - compiled
     """Gated Kalman update in Joseph form, in place on ``P`` (n, n).
+
+    ``gain_mask`` (n,) multiplies the rows of ``K``: 1 estimates an element, 0 makes it a
+    consider parameter (Schmidt-Kalman: used with its covariance, never corrected; the Joseph
+    form below is the exact covariance of any gain, so ``P`` stays honest).
 
     ``S = H P H^T + R``; ``nis = y^T S^-1 y``; if ``nis <= gate`` (or ``force``):
     ``K = P H^T S^-1``, ``P <- (I - K H) P (I - K H)^T + K R K^T``, ``dx = K y``. The Joseph
@@ -64,6 +68,9 @@ def joseph_update(
             for k in range(i + 1, m):
                 acc -= L[k, i] * Kt[k, c]
             Kt[i, c] = acc / L[i, i]
+        if gain_mask[c] != 1.0:
+            for i in range(m):
+                Kt[i, c] *= gain_mask[c]
     # Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded exactly (valid for any K):
     # P - K B^T - B K^T + K S K^T, at O(n^2 m) cost
     KS = np.zeros((n, m))

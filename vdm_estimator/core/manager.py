@@ -14,6 +14,7 @@ missing data never stalls the solution.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -23,6 +24,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.health import HealthMonitor, HealthStatus
 from vdm_estimator.core.history import StateHistory
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel
 from vdm_estimator.core.ringbuffer import Push, RingBuffer
@@ -94,6 +96,9 @@ class ResourceManager:
         Command used until the first command sample.
     recovery
         Gate-rejection recovery policy (None: never).
+    health
+        Integrity monitor (``core/health.py``; None: none). Its status after every epoch is
+        :attr:`health_status`; the owner of the manager acts on a requested reset.
     """
 
     def __init__(
@@ -107,6 +112,7 @@ class ResourceManager:
         capacity: int,
         u0: Arr,
         recovery: Recovery | None = None,
+        health: HealthMonitor | None = None,
     ) -> None:
         if period_s <= 0 or retention_s < period_s:
             raise ValueError(
@@ -121,6 +127,8 @@ class ResourceManager:
         self.k = 0
         self.u0 = np.array(u0, dtype=np.float64)
         self.recovery = recovery
+        self.health = health
+        self._n_guard = ekf.n_resets
         self._recover_ns = -1 if recovery is None else round(recovery.after_s * 1e9)
         self._coast_ns = -1 if recovery is None else round(recovery.coast_after_s * 1e9)
         self._last_aid_ns = self.t0_ns
@@ -150,10 +158,6 @@ class ResourceManager:
         return SensorTimer(name, round(spec.period_s * 1e9), round(spec.wait_s * 1e9))
 
     def _rebind(self, platform: PlatformModel) -> None:
-        # optional platform hooks (VdmPlatform has them; a toy platform may not)
-        self._track = getattr(platform, "track_wind_mean", None)
-        self._aux_get = getattr(platform, "aux_state", None)
-        self._aux_put = getattr(platform, "set_aux_state", None)
         for s in self.streams.values():
             s.sensor.bind(platform)
             s.y = np.zeros(s.sensor.dim)
@@ -177,6 +181,11 @@ class ResourceManager:
     def epoch_of(self, t_ns: int) -> int:
         """Epoch whose time is nearest to ``t_ns``."""
         return (t_ns - self.t0_ns + self._half) // self.period_ns
+
+    @property
+    def health_status(self) -> HealthStatus | None:
+        """Health after the latest epoch (None without a monitor)."""
+        return None if self.health is None else self.health.status
 
     def stats(self) -> dict[str, TimerStats]:
         """Counters of every stream (sensors and ``cc``)."""
@@ -290,32 +299,35 @@ class ResourceManager:
         ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
         self.k = j
         self.history.save(j, ekf.x, ekf.P, self._aux_snapshot())
-        self._fuse_and_track(j)
+        self._fuse(j)
+        self._check_health()
         if self.on_epoch is not None:
             self.on_epoch(j, self, replay)
 
-    def _fuse_and_track(self, j: int) -> None:
-        self._fuse(j)
-        if self._track is not None and not self.ekf.coasting:
-            self._track(self.ekf.x, self.dt)
+    def _check_health(self) -> None:
+        if self.health is None:
+            return
+        fired = self.ekf.n_resets != self._n_guard
+        self._n_guard = self.ekf.n_resets
+        self.health.check(self.t_ns, self.ekf.x, fired)
 
-    # State outside x and P that an epoch changes (the platform's tracked mean wind, the
-    # aiding and rejection bookkeeping) is saved with each saved state and restored with it, so a
-    # back-propagated epoch recomputes exactly what the on-time run would have.
+    # State outside x and P that an epoch changes (the aiding and rejection bookkeeping) is
+    # saved with each saved state and restored with it, so a back-propagated epoch recomputes
+    # exactly what the on-time run would have.
     def _aux_snapshot(self) -> tuple[Any, ...]:
         return (
-            None if self._aux_get is None else self._aux_get(),
             self._last_aid_ns,
             self.ekf.coasting,
             tuple(s.rejected_since for s in self.streams.values()),
+            None if self.health is None else self.health.snapshot(),
         )
 
     def _restore_aux(self, snap: tuple[Any, ...] | None) -> None:
         if snap is None:
             return  # epoch 0: saved before the streams existed
-        plat, self._last_aid_ns, self.ekf.coasting, rejected = snap
-        if self._aux_put is not None and plat is not None:
-            self._aux_put(plat)
+        self._last_aid_ns, self.ekf.coasting, rejected, health = snap
+        if self.health is not None and health is not None:
+            self.health.restore(health)
         for s, r in zip(self.streams.values(), rejected, strict=True):
             s.rejected_since = r
 
@@ -325,6 +337,8 @@ class ResourceManager:
         for s in self.streams.values():
             for t, smp in s.buffer.between(lo, lo + self.period_ns):
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
+                if self.health is not None:
+                    self.health.on_update(s.sensor.name, t, r.accepted, r.nis, s.sensor.dim)
                 recovered = False
                 if r.accepted:
                     s.rejected_since = None
@@ -342,8 +356,12 @@ class ResourceManager:
                     recovered = r.accepted
                     if r.accepted:
                         s.rejected_since = None
+                if r.accepted and self.health is not None and s.sensor.name == "gnss_pos":
+                    self.health.on_fix(t, smp.z)
                 if not smp.fused:
                     smp.fused = True
+                    if math.isfinite(r.nis):
+                        s.timer.stats.nis_dof_sum += r.nis / s.sensor.dim
                     if r.accepted:
                         s.timer.stats.accepted += 1
                         s.timer.stats.recovered += int(recovered)
@@ -357,8 +375,11 @@ class ResourceManager:
         if e > k_now:
             return
         self._restore_aux(self.history.restore(e, self.ekf.x, self.ekf.P))
+        self.ekf.mark_good()  # the guard's fallback is the restored prior, not a later state
+        self._n_guard = self.ekf.n_resets
         self.k = e
-        self._fuse_and_track(e)
+        self._fuse(e)
+        self._check_health()
         if self.on_epoch is not None:
             self.on_epoch(e, self, True)
         self.n_rollbacks += 1
@@ -404,3 +425,5 @@ class ResourceManager:
             self.ekf.set_platform(platform, x, P)
             self.history.rebuild(platform.n_x, platform.n_dx, convert)
             self._rebind(platform)
+            if self.health is not None:
+                self.health.bind(platform)

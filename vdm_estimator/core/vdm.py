@@ -9,6 +9,7 @@ import numpy as np
 
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.health import HealthMonitor
 from vdm_estimator.core.initialise import ConventionalState, initial_state
 from vdm_estimator.core.manager import (
     Converter,
@@ -85,10 +86,48 @@ def build_vdm(
         capacity=f.buffer_capacity,
         u0=u0,
         recovery=recovery,
+        health=HealthMonitor(full.tuning.health, full),
     )
     after = f.reduce_after_s if reduce_after_s is None else reduce_after_s
     if after >= 0:
         rm.schedule_switch(nav.t_ns + round(after * 1e9), make_reducer(full))
+    return rm
+
+
+#: a wind estimate faster than this is not carried over a health reset [m/s]
+MAX_CARRIED_WIND = 40.0
+
+
+def reset_vdm(
+    old: ResourceManager,
+    cfg: PlatformConfig,
+    nav: ConventionalState,
+    u0: Arr,
+    omega_b: Arr | None = None,
+    tas: float | None = None,
+    sensors: tuple[str, ...] | None = None,
+    reduce_after_s: float | None = None,
+) -> ResourceManager:
+    """Health reset (``core/health.py``): a new filter initialised in the air from the
+    conventional solution ``nav``, as at the hand-over (coefficients back to their priors),
+    keeping the old filter's wind and mean wind with their covariance when they are finite and
+    plausible (the conventional filter has no air-relative information to give them back)."""
+    rm = build_vdm(cfg, nav, u0, omega_b, tas, sensors, reduce_after_s)
+    lo, ln = old.ekf.platform.layout, rm.ekf.platform.layout  # type: ignore[attr-defined]
+    xo, Po = old.ekf.x, old.ekf.P
+    ix_o = np.r_[lo.sx("wind"), lo.sx("wind_mean")]
+    ix_n = np.r_[ln.sx("wind"), ln.sx("wind_mean")]
+    id_o = np.r_[lo.sdx("wind"), lo.sdx("wind_mean")]
+    id_n = np.r_[ln.sdx("wind"), ln.sdx("wind_mean")]
+    w, Pw = xo[ix_o], Po[np.ix_(id_o, id_o)]
+    if np.isfinite(w).all() and np.isfinite(Pw).all() and np.abs(w).max() < MAX_CARRIED_WIND:
+        ekf = rm.ekf
+        ekf.x[ix_n] = w
+        ekf.P[id_n, :] = 0.0
+        ekf.P[:, id_n] = 0.0
+        ekf.P[np.ix_(id_n, id_n)] = Pw
+        ekf.mark_good()
+        rm.history.save(0, ekf.x, ekf.P)
     return rm
 
 

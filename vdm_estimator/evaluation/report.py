@@ -77,13 +77,24 @@ def _fmt(v: Any) -> str:
     return f"{v:.1f}"
 
 
+def _fmt2(v: Any) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return f"{v:.2f}"
+
+
+def _recon(m: Mapping[str, Any]) -> str:
+    return "diverged" if m.get("diverged") else _fmt(m["reconverge_s"])
+
+
 def markdown_table(result: Mapping[str, Any]) -> str:
     """One row per outage and method: RMS / max / end horizontal, RMS vertical, reconvergence."""
     lines = [
         f"Flight `{result['flight']}`",
         "",
-        "| outage | method | RMS h [m] | max h [m] | end h [m] | RMS v [m] | reconverge [s] |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| outage | method | RMS h [m] | max h [m] | end h [m] | RMS v [m] | reconverge [s] "
+        "| NEES pos h | NEES vel h |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for o in result["outages"]:
         label = f"{o['start_s'] / 60:.1f} min + {o['duration_s'] / 60:.1f} min"
@@ -91,6 +102,6 @@ def markdown_table(result: Mapping[str, Any]) -> str:
             lines.append(
                 f"| {label} | {METHOD_LABELS.get(name, name)} | {_fmt(m['rms_h_m'])} | "
                 f"{_fmt(m['max_h_m'])} | {_fmt(m['end_h_m'])} | {_fmt(m['rms_v_m'])} | "
-                f"{_fmt(m['reconverge_s'])} |"
+                f"{_recon(m)} | {_fmt2(m.get('nees_pos_h'))} | {_fmt2(m.get('nees_vel_h'))} |"
             )
     return "\n".join(lines)

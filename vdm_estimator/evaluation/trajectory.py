@@ -25,6 +25,9 @@ class Trajectory:
     lla: Arr
     v_n: Arr | None = None
     wind_n: Arr | None = None
+    #: 1-sigma of the position (N, E, D) [m] and velocity (N, E, D) [m/s], when the method has one
+    sigma_pos: Arr | None = None
+    sigma_vel: Arr | None = None
 
     def __post_init__(self) -> None:
         n = len(self.t_ns)
@@ -32,7 +35,9 @@ class Trajectory:
             raise ValueError(f"{self.name}: lla has shape {self.lla.shape}, expected ({n}, 3)")
         if n and np.any(np.diff(self.t_ns) <= 0):
             raise ValueError(f"{self.name}: time stamps are not strictly increasing")
-        for label, arr in (("v_n", self.v_n), ("wind_n", self.wind_n)):
+        pairs = (("v_n", self.v_n), ("wind_n", self.wind_n), ("sigma_pos", self.sigma_pos),
+                 ("sigma_vel", self.sigma_vel))  # fmt: skip
+        for label, arr in pairs:
             if arr is not None and arr.shape != (n, 3):
                 raise ValueError(f"{self.name}: {label} has shape {arr.shape}, expected ({n}, 3)")
 
@@ -45,15 +50,21 @@ class Trajectory:
             self.lla[m],
             None if self.v_n is None else self.v_n[m],
             None if self.wind_n is None else self.wind_n[m],
+            None if self.sigma_pos is None else self.sigma_pos[m],
+            None if self.sigma_vel is None else self.sigma_vel[m],
         )
 
     def interp_lla(self, t_ns: npt.NDArray[np.int64]) -> Arr:
         """Positions linearly interpolated at ``t_ns`` (NaN outside the covered span)."""
+        return self.interp(self.lla, t_ns)
+
+    def interp(self, a: Arr, t_ns: npt.NDArray[np.int64]) -> Arr:
+        """Columns of ``a`` (N, k) linearly interpolated at ``t_ns`` (NaN outside the span)."""
         t = (self.t_ns - self.t_ns[0]).astype(np.float64)
         tq = (t_ns - self.t_ns[0]).astype(np.float64)
-        out = np.empty((len(t_ns), 3))
-        for k in range(3):
-            out[:, k] = np.interp(tq, t, self.lla[:, k], left=np.nan, right=np.nan)
+        out = np.empty((len(t_ns), a.shape[1]))
+        for k in range(a.shape[1]):
+            out[:, k] = np.interp(tq, t, a[:, k], left=np.nan, right=np.nan)
         return out
 
 

@@ -18,15 +18,15 @@ Arr = npt.NDArray[np.float64]
 
 PLATFORM = "tp2"
 LAYOUT = "full"
-N_X = 47
-N_DX = 46
+N_X = 49
+N_DX = 48
 N_U = 4
 N_P = 30
-N_W = 40
-STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 21), 'act': (34, 4), 'wind': (38, 3), 'bias_f': (41, 3), 'bias_w': (44, 3)}
-ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 21), 'act': (33, 4), 'wind': (37, 3), 'bias_f': (40, 3), 'bias_w': (43, 3)}
-NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'coef': (10, 21), 'wind': (31, 3), 'bias_f': (34, 3), 'bias_w': (37, 3)}
-X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", )
+N_W = 42
+STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 21), 'act': (34, 4), 'wind': (38, 3), 'bias_f': (41, 3), 'bias_w': (44, 3), 'wind_mean': (47, 2)}
+ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 21), 'act': (33, 4), 'wind': (37, 3), 'bias_f': (40, 3), 'bias_w': (43, 3), 'wind_mean': (46, 2)}
+NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'coef': (10, 21), 'wind': (31, 3), 'bias_f': (34, 3), 'bias_w': (37, 3), 'wind_mean': (40, 2)}
+X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", )
 U_NAMES: tuple[str, ...] = ("u_throttle", "u_aileron", "u_elevator", "u_rudder", )
 P_NAMES: tuple[str, ...] = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D", "rho", "tau_n", "gain_n", "offset_n", "tau_da", "gain_da", "offset_da", "tau_de", "gain_de", "offset_de", "tau_dr", "gain_dr", "offset_dr", "r_bI_x", "r_bI_y", "r_bI_z", "r_bG_x", "r_bG_y", "r_bG_z", )
 COEF_NAMES: tuple[str, ...] = ("C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", )
@@ -45,7 +45,7 @@ WGS_OMEGA = 7.292115e-05
 
 @numba.njit(cache=True)
 def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:47] in place."""
+    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:49] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -227,11 +227,13 @@ def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[44] = 0
     out[45] = 0
     out[46] = 0
+    out[47] = 0
+    out[48] = 0
 
 
 @numba.njit(cache=True)
 def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:46, 0:46] in place."""
+    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:48, 0:48] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -1133,7 +1135,7 @@ def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Noise-input matrix d(dx_dot)/dw. Writes out[0:46, 0:40] in place."""
+    """Noise-input matrix d(dx_dot)/dw. Writes out[0:48, 0:42] in place."""
     q0 = x[6]
     q1 = x[7]
     q2 = x[8]
@@ -1194,6 +1196,8 @@ def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[43, 37] = 1
     out[44, 38] = 1
     out[45, 39] = 1
+    out[46, 40] = 1
+    out[47, 41] = 1
 
 
 @numba.njit(cache=True)
@@ -1318,7 +1322,7 @@ def h_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:46] in place."""
+    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:48] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -2034,7 +2038,7 @@ def h_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:46] in place."""
+    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:48] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -2152,7 +2156,7 @@ def h_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:46] in place."""
+    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:48] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -2248,7 +2252,7 @@ def h_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:46] in place."""
+    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:48] in place."""
     out[:, :] = 0.0
     out[0, 2] = -1
 
@@ -2275,7 +2279,7 @@ def h_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:46] in place."""
+    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:48] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -2323,6 +2327,6 @@ def h_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:46] in place."""
+    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:48] in place."""
     out[:, :] = 0.0
     out[0, 33] = 60

@@ -90,10 +90,35 @@ class VdmPlatform:
         self._w_dx = self.layout.sdx("wind").start
         self._wd_x = self._w_x + 2
         self._wd_dx = self._w_dx + 2
+        self._wm_x = self.layout.sx("wind_mean").start
+        self._wm_dx = self.layout.sdx("wind_mean").start
         self._coef_bounds = self._sign_bounds()
-        #: tracked mean horizontal wind (N, E) [m/s] the Gauss-Markov gust decays to (NaN: unset)
-        self.wind_mean = np.full(2, np.nan)
-        self._mean_age = 0.0
+        self._init_coefficient_model()
+
+    def _init_coefficient_model(self) -> None:
+        """Gauss-Markov pull of the coefficients toward their priors (full layout, ``tau > 0``)
+        and the consider mask used while coasting (``docs/estimator.md``, round 5)."""
+        #: gain mask of the updates while coasting: 0 on the coefficient (consider) elements
+        self.coast_gain_mask = np.ones(self.n_dx)
+        self._c_gm = 0.0
+        self._hold = False
+        if self.reduced:
+            self._c_sx = slice(0, 0)
+            self._c_sdx = slice(0, 0)
+            self._c0 = np.zeros(0)
+            return
+        self._c_sx, self._c_sdx = self.layout.sx("coef"), self.layout.sdx("coef")
+        prior = {c.name: c for c in self.cfg.coefficients}
+        self._c0 = np.array([prior[n].value for n in self.model.coef_names])
+        self.coast_gain_mask[self._c_sdx] = 0.0
+        tau = self.tuning.coef.tau_s
+        self._c_gm = -1.0 / tau if tau > 0 else 0.0
+        c0 = self.model.noise_blocks["coef"][0]
+        self.qc_coast[c0 : c0 + len(self._c0)] = 0.0  # held while coasting
+
+    def hold_coefficients(self, hold: bool) -> None:
+        """Coasting (``hold``): the coefficients neither drift toward the prior nor diffuse."""
+        self._hold = hold
 
     def _sign_bounds(self) -> tuple[slice, Arr, Arr] | None:
         """Bounds of the coefficient block from the configuration's ``sign`` (full layout only):
@@ -144,10 +169,14 @@ class VdmPlatform:
             "wind": np.array([*([self._horizontal_wind_sigma()] * 2), self._vertical_wind_sigma()]),
             "bias_f": np.full(3, pn.bias_f),
             "bias_w": np.full(3, pn.bias_w),
+            "wind_mean": np.full(2, self.tuning.wind.mean_sigma),
         }
         if "coef" in nb:
             prior = {c.name: c.sigma for c in self.cfg.coefficients}
-            sigmas["coef"] = pn.coef_rel * np.array([prior[n] for n in self.model.coef_names])
+            sig0 = np.array([prior[n] for n in self.model.coef_names])
+            tau = self.tuning.coef.tau_s
+            # Gauss-Markov: drive PSD 2 sigma0^2 / tau keeps the prior sigma stationary
+            sigmas["coef"] = sig0 * (np.sqrt(2.0 / tau) if tau > 0 else pn.coef_rel)
         for block, (start, size) in nb.items():
             if block not in sigmas or sigmas[block].shape != (size,):
                 raise ValueError(
@@ -163,26 +192,6 @@ class VdmPlatform:
             return float(np.sqrt(wm.horizontal_psd))
         return self.cfg.filter.process_noise.wind
 
-    def track_wind_mean(self, x: Arr, dt: float) -> None:
-        """Low-pass the horizontal wind estimate of ``x`` into :attr:`wind_mean` over ``dt`` [s]."""
-        w = x[self._w_x : self._w_x + 2]
-        if not np.isfinite(self.wind_mean).all():
-            self.wind_mean[:] = w
-            self._mean_age = 0.0
-            return
-        # growing-window average until the window reaches mean_tau_s, then exponential
-        self._mean_age = min(self._mean_age + dt, self.tuning.wind.mean_tau_s)
-        self.wind_mean += (dt / self._mean_age) * (w - self.wind_mean)
-
-    def aux_state(self) -> tuple[float, float, float]:
-        """Platform state outside ``x`` (tracked mean wind N, E and its age), saved by the
-        resource manager with each saved state so back-propagation restores it."""
-        return (float(self.wind_mean[0]), float(self.wind_mean[1]), self._mean_age)
-
-    def set_aux_state(self, aux: tuple[float, float, float]) -> None:
-        """Restore what :meth:`aux_state` returned."""
-        self.wind_mean[0], self.wind_mean[1], self._mean_age = aux
-
     def _vertical_wind_sigma(self) -> float:
         wm = self.tuning.wind
         if wm.vertical_tau_s > 0:
@@ -191,21 +200,28 @@ class VdmPlatform:
 
     # ------------------------------------------------------------------ dynamics
     def f(self, x: Arr, u: Arr, out: Arr) -> None:
-        """x_dot (n_x,), VDMNav eq. (1)-(6); plus ``w_D_dot = -w_D / tau`` (Gauss-Markov)."""
+        """x_dot (n_x,), VDMNav eq. (1)-(6); plus the Gauss-Markov wind: ``w_D_dot = -w_D /
+        tau_v`` and ``w_NE_dot = -(w_NE - wm_NE) / tau_h`` about the mean-wind state ``wm``."""
         self._f(x, u, self.p, out)
         out[self._wd_x] += self._gm * x[self._wd_x]
-        if self._gm_h != 0.0 and np.isfinite(self.wind_mean[0]):
-            i = self._w_x
-            out[i] += self._gm_h * (x[i] - self.wind_mean[0])
-            out[i + 1] += self._gm_h * (x[i + 1] - self.wind_mean[1])
+        i, m = self._w_x, self._wm_x
+        out[i] += self._gm_h * (x[i] - x[m])
+        out[i + 1] += self._gm_h * (x[i + 1] - x[m + 1])
+        if self._c_gm != 0.0 and not self._hold:
+            c = self._c_sx
+            out[c] += self._c_gm * (x[c] - self._c0)
 
     def F(self, x: Arr, u: Arr, out: Arr) -> None:
-        """Error-state Jacobian (n_dx, n_dx), with the Gauss-Markov ``-1/tau`` of ``w_D``."""
+        """Error-state Jacobian (n_dx, n_dx), with the Gauss-Markov terms of :meth:`f`."""
         self._F(x, u, self.p, out)
         out[self._wd_dx, self._wd_dx] += self._gm
-        if np.isfinite(self.wind_mean[0]):
-            out[self._w_dx, self._w_dx] += self._gm_h
-            out[self._w_dx + 1, self._w_dx + 1] += self._gm_h
+        i, m = self._w_dx, self._wm_dx
+        for a in (0, 1):
+            out[i + a, i + a] += self._gm_h
+            out[i + a, m + a] -= self._gm_h
+        if self._c_gm != 0.0 and not self._hold:
+            for j in range(self._c_sdx.start, self._c_sdx.stop):
+                out[j, j] += self._c_gm
 
     def G(self, x: Arr, u: Arr, out: Arr) -> None:
         """Noise-input Jacobian (n_dx, n_w)."""

@@ -52,6 +52,4 @@ def reduce_platform(
         raise ValueError(f"reduce_platform: platform {full.name} is already reduced")
     model = model or load_model(full.name, "reduced")
     red = type(full)(model, full.cfg, overrides=full.coefficient_estimates(x))
-    red.wind_mean[:] = full.wind_mean
-    red._mean_age = full._mean_age
     return red, projection(full.layout, red.layout)

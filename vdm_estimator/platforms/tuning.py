@@ -9,16 +9,18 @@ key is absent:
   vertical wind is a first-order Gauss-Markov process about zero (stationary 1-sigma and time
   constant of the vertical turbulence); ``vertical_tau_s <= 0`` keeps the random walk of
   ``filter.process_noise.wind``.
-- ``filter.wind_model.horizontal_sigma`` [m/s], ``horizontal_tau_s`` [s], ``mean_tau_s`` [s]:
-  the horizontal wind is Gauss-Markov (gust sigma, gust time constant) about a mean wind that
-  the platform tracks outside the state as a first-order low-pass (``mean_tau_s``) of the wind
-  estimate while GNSS aids the filter, frozen while coasting; ``horizontal_tau_s <= 0`` keeps the
-  random walk of ``filter.process_noise.wind``.
+- ``filter.wind_model.horizontal_sigma`` [m/s], ``horizontal_tau_s`` [s]: the horizontal wind
+  is Gauss-Markov (gust sigma, gust time constant) about the mean-wind state ``wind_mean``
+  (N, E), a random walk of ``mean_sigma`` [m/s/sqrt(s)] with its uncertainty in ``P``;
+  ``horizontal_tau_s <= 0``: the wind is a random walk of ``filter.process_noise.wind``
+  (``wind_mean`` then unused, decoupled).
 - ``filter.wind_model.coast_sigma`` [m/s/sqrt(s)], ``coast_after_s`` [s]: horizontal wind drive
   used once no GNSS sample has been accepted for ``coast_after_s``, capped at the aided drive.
   The TP2 and ConcordeS defaults set it equal to the gust drive ``sqrt(2 sigma^2 / tau)``, i.e. the
   gusts stay free while coasting (round 3 in ``docs/estimator.md``: freezing them, 0.05, pushed
   the gust-induced side force into the yaw); a random-walk wind keeps its own noise.
+- ``filter.coefficient_model.tau_s`` [s]: coefficient dynamics (:class:`CoefficientModel`).
+- ``filter.health.*``: limits of the integrity monitor (``core/health.py`` HealthLimits).
 - ``filter.recovery.*``: the sensor-rejection recovery policy (:class:`RecoveryPolicy`).
 - ``filter.init.bias_w_sigma_max`` [rad/s]: cap on the 1-sigma of the gyro bias handed over by
   the conventional filter (its rows and columns of the initial covariance are scaled down, which
@@ -31,12 +33,14 @@ key is absent:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import yaml
+
+from vdm_estimator.core.health import HealthLimits
 
 
 @dataclass(frozen=True)
@@ -47,7 +51,7 @@ class WindModel:
     vertical_tau_s: float = 2.0
     horizontal_sigma: float = 1.5
     horizontal_tau_s: float = 8.0
-    mean_tau_s: float = 60.0  # low-pass time constant of the tracked mean wind [s]
+    mean_sigma: float = 0.05  # random walk of the mean horizontal wind state [m/s/sqrt(s)]
     coast_sigma: float = 0.05  # horizontal wind random walk without GNSS aiding [m/s/sqrt(s)]
     coast_after_s: float = 1.0  # aiding lost this long -> coast_sigma [s]
 
@@ -72,6 +76,19 @@ class RecoveryPolicy:
 
 
 @dataclass(frozen=True)
+class CoefficientModel:
+    """Coefficient dynamics (``filter.coefficient_model``). ``tau_s > 0``: first-order
+    Gauss-Markov toward the a-priori value with the a-priori sigma as stationary sigma, ``c_dot =
+    -(c - c0) / tau + n``, ``E[n n] = 2 sigma0^2 / tau`` (a direction the flight does not excite
+    returns to its prior, value and sigma); ``tau_s <= 0``: the random walk of
+    ``process_noise.coef_rel``. Either way, while coasting the coefficients are held (no drift, no
+    noise) and are consider states: updates use them with their covariance but do not change
+    them (Schmidt-Kalman), so the IMU alone cannot steer them."""
+
+    tau_s: float = 0.0
+
+
+@dataclass(frozen=True)
 class InitCaps:
     """Caps on the initial covariance handed over by the conventional filter (0: none)."""
 
@@ -85,6 +102,8 @@ class Tuning:
     wind: WindModel = WindModel()
     recovery: RecoveryPolicy = RecoveryPolicy()
     init: InitCaps = InitCaps()
+    coef: CoefficientModel = CoefficientModel()
+    health: HealthLimits = HealthLimits()
 
 
 def _leaf(node: dict[str, Any], key: str, default: float, where: str) -> float:
@@ -114,7 +133,7 @@ def load_tuning(path: str) -> Tuning:
         _leaf(wm, "vertical_tau_s", d_w.vertical_tau_s, f"{path}: filter.wind_model"),
         _leaf(wm, "horizontal_sigma", d_w.horizontal_sigma, f"{path}: filter.wind_model"),
         _leaf(wm, "horizontal_tau_s", d_w.horizontal_tau_s, f"{path}: filter.wind_model"),
-        _leaf(wm, "mean_tau_s", d_w.mean_tau_s, f"{path}: filter.wind_model"),
+        _leaf(wm, "mean_sigma", d_w.mean_sigma, f"{path}: filter.wind_model"),
         _leaf(wm, "coast_sigma", d_w.coast_sigma, f"{path}: filter.wind_model"),
         _leaf(wm, "coast_after_s", d_w.coast_after_s, f"{path}: filter.wind_model"),
     )
@@ -124,4 +143,20 @@ def load_tuning(path: str) -> Tuning:
     caps = InitCaps(_leaf(ini, "bias_w_sigma_max", 0.0, f"{path}: filter.init"))
     if caps.bias_w_sigma_max < 0:
         raise ValueError(f"{path}: filter.init.bias_w_sigma_max must be >= 0")
-    return Tuning(wind, rec, caps)
+    cm = filt.get("coefficient_model") or {}
+    coef = CoefficientModel(_leaf(cm, "tau_s", 0.0, f"{path}: filter.coefficient_model"))
+    return Tuning(
+        wind, rec, caps, coef, _health(filt.get("health") or {}, f"{path}: filter.health")
+    )
+
+
+def _health(node: dict[str, Any], where: str) -> HealthLimits:
+    """``filter.health`` leaves over the :class:`HealthLimits` defaults (``every`` an integer)."""
+    d = HealthLimits()
+    vals: dict[str, Any] = {}
+    for f in fields(HealthLimits):
+        v = _leaf(node, f.name, float(getattr(d, f.name)), where)
+        if v < 0:
+            raise ValueError(f"{where}.{f.name}: must be >= 0, got {v}")
+        vals[f.name] = max(1, int(v)) if f.name == "every" else v
+    return HealthLimits(**vals)

@@ -59,7 +59,7 @@ def build_model(layout: Layout, with_noise: bool = False) -> Model:
 
     With ``with_noise`` the process-noise vector w enters the dynamics (for G): body force
     noise rotated to NED in eq. (2), angular-acceleration noise in (4), and additive random
-    walks on actuators, coefficients (full only), wind and biases.
+    walks on actuators, coefficients (full only), wind, biases and the mean wind.
     """
     plat = layout.platform
     x, u, p = layout.x_syms(), layout.u_syms(), layout.p_syms()
@@ -109,7 +109,7 @@ def build_model(layout: Layout, with_noise: bool = False) -> Model:
         for i, n in enumerate(acts)
     ]
     coef_dot = list(wv("coef")) if layout.variant == "full" else []
-    tail = [*a_dot, *wv("wind"), *wv("bias_f"), *wv("bias_w")]
+    tail = [*a_dot, *wv("wind"), *wv("bias_f"), *wv("bias_w"), *wv("wind_mean")]
     m = Model(layout, prog, x, u, p, w)
     m.f = [*r_dot, *v_dot, *q_dot, *om_dot, *coef_dot, *tail]
     m.rate = [*r_dot, *v_dot, *w_eff, *om_dot, *coef_dot, *tail]
