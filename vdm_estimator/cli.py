@@ -17,6 +17,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.sim.cli",
     "vdm_estimator.importers",
     "vdm_estimator.navigate",
+    "vdm_estimator.flight_export",
     "vdm_estimator.evaluation.cli",
     "vdm_estimator.bench",
     "vdm_estimator.report_cmd",

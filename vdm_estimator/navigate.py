@@ -213,6 +213,8 @@ def _solution(rec: _Recorder, rm: ResourceManager | None, wall_s: float) -> dict
 
 def add_parser(subparsers: Any) -> None:
     """Register ``navigate`` on an argparse sub-parser collection."""
+    from vdm_estimator.solution_io import solution_path
+
     p = subparsers.add_parser("navigate", help="run GiiNav + VDM over a recorded flight")
     p.add_argument("flight", type=Path, help="flight log (.mcap)")
     p.add_argument("--config", required=True, help="platform config (name or path)")
@@ -229,7 +231,8 @@ def add_parser(subparsers: Any) -> None:
         default=None,
         help="IMU class for the conventional filter (default: the flight's, else stim318)",
     )
-    p.add_argument("-o", "--output", type=Path, required=True, help="solution file (.npz)")
+    p.add_argument("-o", "--output", type=solution_path, required=True,
+                   help="solution file: .npz, .mcap (JSON, Foxglove) or .csv")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -238,6 +241,7 @@ def run(args: argparse.Namespace) -> int:
     from shared.flightlog import FlightLogError, read_flight
     from vdm_estimator.config import ConfigError
     from vdm_estimator.navigate_methods import navigate_methods
+    from vdm_estimator.solution_io import write_solution
 
     try:
         cfg = load_platform_config(args.config)
@@ -251,7 +255,7 @@ def run(args: argparse.Namespace) -> int:
     spans = args.outage if args.outage is not None else list(info.outages)
     sol = navigate_methods(flight, cfg, spans, args.methods, args.reduce_after, args.imu)
     sol.meta["flight"] = str(args.flight)
-    sol.save(args.output)
+    write_solution(sol, args.output)
     walls = ", ".join(f"{m} {w:.1f} s" for m, w in sol.meta["wall_s"].items())
     print(f"navigate: {', '.join(sol.methods)} over {info.duration_s:.0f} s of flight "
           f"(wall: {walls}) -> {args.output}")  # fmt: skip
