@@ -12,14 +12,17 @@ import pytest
 from shared import keys
 from shared.flightlog import read_flight
 from vdm_estimator.importers import ulog
+from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
 from vdm_estimator.importers.ulog_map import LEAP_S, ClockMap, UlogMapError, convert
+
+TP2 = PLATFORM_ACTUATORS["tp2"]
 
 # 2024-01-01T00:00:00Z in Unix us, and the same instant in GPS ns
 UTC0_US = 1_704_067_200 * 10**6
 GPS0_NS = (1_704_067_200 - 315_964_800 + LEAP_S) * 10**9
 
 
-def _topics(new: bool = True) -> dict[str, dict[str, np.ndarray]]:
+def topics(new: bool = True) -> dict[str, dict[str, np.ndarray]]:
     boot = np.arange(1000) * 4000 + 10_000_000  # 250 Hz from boot 10 s
     gb = boot[::50]
     sc = {"timestamp": boot, "gyro_integral_dt": np.full(1000, 4000)}
@@ -83,7 +86,8 @@ def test_clock_maps_utc_to_gps() -> None:
 
 @pytest.mark.parametrize("new", [True, False])
 def test_convert_both_px4_generations(new: bool) -> None:
-    items = list(convert(_topics(new), 4, (0, 1, 2)))
+    params = {"CA_AIRFRAME": 1.0} if new else {"MAV_TYPE": 1.0}
+    items = list(convert(topics(new), params, TP2))
     by: dict[str, list[object]] = {}
     for s, msg, t in items:
         by.setdefault(s, []).append((msg, t))
@@ -95,7 +99,8 @@ def test_convert_both_px4_generations(new: bool) -> None:
     assert pos.lla == pytest.approx((np.radians(47.0), np.radians(8.0), 500.0))
     raw, t_raw = by[keys.CC_RAW][0]  # type: ignore[misc]
     assert raw.t_ns == 0 and raw.t_ap_ns == 10_000_000_000 and t_raw == GPS0_NS
-    assert raw.u == pytest.approx((0.7, 0.1, -0.2, 0.3))
+    # conventions: aileron as PX4's roll, elevator and rudder negated (PX4 pitch up, yaw right)
+    assert raw.u == pytest.approx((0.7, 0.1, 0.2, -0.3))
     assert by[keys.CC][0][0].u == raw.u  # type: ignore[index]
     ts = by[keys.TIME_SYNC][1][0]  # type: ignore[index]
     assert ts.t_ns - GPS0_NS == ts.t_ap_ns - 10_000_000_000
@@ -103,22 +108,23 @@ def test_convert_both_px4_generations(new: bool) -> None:
 
 
 def test_missing_topics_are_named() -> None:
-    t = _topics()
+    t = topics()
     del t["actuator_servos"]
-    with pytest.raises(UlogMapError, match="no actuator topic"):
-        list(convert(t, 4, (0, 1, 2)))
-    t = _topics()
+    with pytest.raises(UlogMapError, match="no actuator mapping for throttle"):
+        list(convert(t, {}, TP2))
+    t = topics()
     del t["sensor_gps"]
     with pytest.raises(UlogMapError, match="no GNSS topic"):
-        list(convert(t, 4, (0, 1, 2)))
+        list(convert(t, {}, TP2))
 
 
 def test_import_ulog_writes_a_flight(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(ulog, "load_topics", lambda p: _topics())
-    info = ulog.import_ulog(tmp_path / "x.ulg", tmp_path / "f.mcap")
+    monkeypatch.setattr(ulog, "load_ulog", lambda p: ulog.UlogData(topics(), {}))
+    info, summary = ulog.import_ulog(tmp_path / "x.ulg", tmp_path / "f.mcap")
     log = read_flight(tmp_path / "f.mcap")
     assert log.errors == [] and log.info == info and info.t0_ns == GPS0_NS
     assert log.count(keys.CC_RAW) == 200 and log.count(keys.TIME_SYNC) == 20
+    assert any("no CA_SV_CS*_TYPE" in w for w in summary.warnings)
 
 
 def test_bad_ulog_file(tmp_path: Path) -> None:

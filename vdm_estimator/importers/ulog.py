@@ -1,11 +1,14 @@
 """``vdmnav import ulog FILE -o FLIGHT``: a PX4 ULog -> a VDMNav flight log (via pyulog).
 
-Topic selection and unit / time mapping live in :mod:`vdm_estimator.importers.ulog_map`.
+Which topic and instance feeds each stream: :mod:`vdm_estimator.importers.ulog_select`;
+actuator mapping from the vehicle type and parameters: :mod:`.ulog_actuators`; unit and time
+mapping: :mod:`.ulog_map`. The import prints a summary (:class:`.summary.ImportSummary`).
 """
 
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -14,58 +17,67 @@ import numpy as np
 from shared.flightlog import FlightInfo, FlightLogWriter
 from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
 from vdm_estimator.importers.csv_tables import DataImportError
-from vdm_estimator.importers.ulog_map import (
-    AIRSPEED_NAMES,
-    GPS_NAMES,
-    Table,
-    UlogMapError,
-    convert,
-)
+from vdm_estimator.importers.summary import ImportSummary
+from vdm_estimator.importers.ulog_actuators import MapSpec, parse_map
+from vdm_estimator.importers.ulog_map import UlogMapError, convert
+from vdm_estimator.importers.ulog_select import AIRSPEED_NAMES, BARO_NAMES, GPS_NAMES, Topics
 from vdm_estimator.outages import parse_outage
 
 TOPICS = (
     "sensor_combined",
     *GPS_NAMES,
     *AIRSPEED_NAMES,
-    "vehicle_air_data",
+    *BARO_NAMES,
+    "vehicle_status",
     "actuator_outputs",
     "actuator_servos",
     "actuator_motors",
     "actuator_controls_0",
+    "actuator_controls_1",
 )
 
 
-def load_topics(path: Path) -> dict[str, Table]:
-    """The topics VDMNav uses (instance 0 of each) as ``{topic: {field: (N,) array}}``."""
+@dataclass
+class UlogData:
+    """What the import reads from a ULog: topic tables (``name`` / ``name:k``) and parameters."""
+
+    topics: Topics
+    params: dict[str, float] = field(default_factory=dict)
+
+
+def load_ulog(path: Path) -> UlogData:
+    """Every instance of the topics VDMNav uses, and the initial parameters."""
     from pyulog import ULog  # type: ignore[import-untyped]
 
     try:
         ulog = ULog(str(path), list(TOPICS))
     except Exception as exc:  # pyulog raises assorted errors on bad files
         raise DataImportError(f"{path}: not a readable ULog file: {exc}") from exc
-    out: dict[str, Table] = {}
+    out: Topics = {}
     for d in ulog.data_list:
-        if d.multi_id == 0:
-            out[d.name] = {k: np.asarray(v) for k, v in d.data.items()}
-    return out
+        key = d.name if d.multi_id == 0 else f"{d.name}:{d.multi_id}"
+        out[key] = {k: np.asarray(v) for k, v in d.data.items()}
+    params = {str(k): float(v) for k, v in ulog.initial_parameters.items()}
+    return UlogData(out, params)
 
 
 def import_ulog(
     path: str | Path,
     out: str | Path,
     platform: str = "tp2",
-    servo_map: tuple[int, ...] | None = None,
+    overrides: tuple[MapSpec, ...] = (),
     outages: tuple[tuple[float, float], ...] = (),
-) -> FlightInfo:
+) -> tuple[FlightInfo, ImportSummary]:
     """Convert a ULog to a flight log at ``out``; raises :class:`DataImportError` on bad input."""
     p = Path(path)
     if platform not in PLATFORM_ACTUATORS:
         raise DataImportError(f"unknown platform {platform!r}")
-    n_act = len(PLATFORM_ACTUATORS[platform])
-    smap = servo_map or tuple(range(n_act - 1))
-    topics = load_topics(p)
+    data = load_ulog(p)
+    summary = ImportSummary()
     try:
-        items = list(convert(topics, n_act, smap))
+        items = list(
+            convert(data.topics, data.params, PLATFORM_ACTUATORS[platform], overrides, summary)
+        )
     except UlogMapError as exc:
         raise DataImportError(f"{p}: {exc}") from exc
     imu_t = [t for s, _, t in items if s == "sensor/imu"]
@@ -84,17 +96,15 @@ def import_ulog(
         for suffix, msg, t in items:
             w.write(suffix, msg, log_time_ns=t)
     tmp.replace(out)
-    return info
+    return info, summary
 
 
-def _servo_map(text: str) -> tuple[int, ...]:
+def map_arg(text: str) -> MapSpec:
+    """argparse ``type=`` for ``--map NAME=[-]TOPIC[INDEX]``."""
     try:
-        vals = tuple(int(x) for x in text.split(","))
+        return parse_map(text)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"--servo-map {text!r}: expected e.g. 0,1,2") from exc
-    if any(v < 0 for v in vals):
-        raise argparse.ArgumentTypeError("--servo-map: indices must be >= 0")
-    return vals
+        raise argparse.ArgumentTypeError(str(exc)) from exc
 
 
 def add_parser(subparsers: Any) -> None:
@@ -104,11 +114,14 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("-o", "--output", required=True, help="flight log to write (.mcap)")
     p.add_argument("--platform", default="tp2", choices=sorted(PLATFORM_ACTUATORS))
     p.add_argument(
-        "--servo-map",
-        type=_servo_map,
-        default=None,
-        help="servo/control indices of the platform's surfaces in order "
-        "(default 0,1,2 for tp2: aileron, elevator, rudder)",
+        "--map",
+        action="append",
+        type=map_arg,
+        default=[],
+        metavar="NAME=[-]TOPIC[I]",
+        help="take command NAME (throttle, aileron, elevator, rudder, elevon_left, elevon_right) "
+        "from TOPIC's control/output I, negated with '-' (repeatable; overrides the mapping "
+        "read from the parameters)",
     )
     p.add_argument(
         "--outage",
@@ -124,11 +137,12 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the ULog import; prints the error and returns 1 on bad input."""
     try:
-        info = import_ulog(
-            args.file, args.output, args.platform, args.servo_map, tuple(args.outage)
+        info, summary = import_ulog(
+            args.file, args.output, args.platform, tuple(args.map), tuple(args.outage)
         )
     except DataImportError as exc:
         print(f"error: {exc}")
         return 1
+    print(summary.format(info.t0_ns))
     print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")
     return 0

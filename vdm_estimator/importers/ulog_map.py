@@ -1,7 +1,9 @@
 """PX4 topic tables -> VDMNav messages (the pyulog-independent part of the ULog importer).
 
 A topic table is ``{field name: (N,) array}`` as ``pyulog.ULog.Data.data`` gives (vector fields
-flattened as ``name[i]``). Timestamps are autopilot boot time [us]. GPS time comes from the GNSS
+flattened as ``name[i]``); topics are keyed ``name`` (instance 0) or ``name:k``. Which topic feeds
+each stream: :mod:`.ulog_select`; actuators: :mod:`.ulog_actuators`.
+Timestamps are autopilot boot time [us]. GPS time comes from the GNSS
 topic's ``time_utc_usec`` (UTC + 18 leap seconds, GPS epoch 1980-01-06): a straight line
 ``t_gps = a + b t_boot`` fitted to those pairs maps every topic to GPS time.
 """
@@ -15,12 +17,18 @@ import numpy as np
 
 from shared import keys
 from shared import messages as m
+from vdm_estimator.importers.summary import ImportSummary
+from vdm_estimator.importers.ulog_actuators import ActuatorMapError, MapSpec, command_table
+from vdm_estimator.importers.ulog_select import (
+    Table,
+    Topics,
+    choose_airspeed,
+    choose_baro,
+    choose_gps,
+)
 
-Table = dict[str, np.ndarray]
 LEAP_S = 18  # GPS - UTC since 2017
 GPS_EPOCH_UNIX_S = 315_964_800
-GPS_NAMES = ("sensor_gps", "vehicle_gps_position")  # v1.14+, older
-AIRSPEED_NAMES = ("airspeed_validated", "airspeed")
 
 
 class UlogMapError(ValueError):
@@ -39,14 +47,6 @@ def _field(tab: Table, names: tuple[str, ...], topic: str) -> tuple[str, np.ndar
         if n in tab:
             return n, np.asarray(tab[n], dtype=float)
     raise UlogMapError(f"topic {topic}: none of the fields {', '.join(names)}")
-
-
-def pick(topics: dict[str, Table], names: tuple[str, ...]) -> tuple[str, Table] | None:
-    """The first of ``names`` present (PX4 renamed topics across versions)."""
-    for n in names:
-        if n in topics and len(topics[n].get("timestamp", ())):
-            return n, topics[n]
-    return None
 
 
 class ClockMap:
@@ -120,22 +120,20 @@ def gnss(name: str, tab: Table, clock: ClockMap) -> Out:
         yield keys.TIME_SYNC, m.TimeSync(g, "px4", b * 1000), g
 
 
-def air(topics: dict[str, Table], clock: ClockMap) -> Out:
-    """airspeed_validated / airspeed -> Airspeed; vehicle_air_data -> Baro (AMSL height)."""
-    got = pick(topics, AIRSPEED_NAMES)
-    if got is not None:
-        name, tab = got
-        tas = _field(tab, ("true_airspeed_m_s",), name)[1]
-        for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), tas.tolist(), strict=True):
-            if np.isfinite(v) and v >= 0:
-                yield keys.AIRSPEED, m.Airspeed(ti, "px4", v, 0.5), ti
-    baro = pick(topics, ("vehicle_air_data",))
-    if baro is not None:
-        tab = baro[1]
-        alt = _field(tab, ("baro_alt_meter",), "vehicle_air_data")[1]
-        for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), alt.tolist(), strict=True):
-            if np.isfinite(v):
-                yield keys.BARO, m.Baro(ti, "px4", v, 1.0), ti
+def airspeed(tab: Table, name: str, clock: ClockMap) -> Out:
+    """airspeed_validated / airspeed -> Airspeed (finite, non-negative samples)."""
+    tas = _field(tab, ("true_airspeed_m_s",), name)[1]
+    for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), tas.tolist(), strict=True):
+        if np.isfinite(v) and v >= 0:
+            yield keys.AIRSPEED, m.Airspeed(ti, "px4", v, 0.5), ti
+
+
+def baro(tab: Table, name: str, clock: ClockMap) -> Out:
+    """vehicle_air_data -> Baro (AMSL height: the geoid offset goes into the baro offset)."""
+    alt = _field(tab, ("baro_alt_meter",), name)[1]
+    for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), alt.tolist(), strict=True):
+        if np.isfinite(v):
+            yield keys.BARO, m.Baro(ti, "px4", v, 1.0), ti
 
 
 def commands(u_t_us: np.ndarray, u: np.ndarray, clock: ClockMap) -> Out:
@@ -149,58 +147,44 @@ def commands(u_t_us: np.ndarray, u: np.ndarray, clock: ClockMap) -> Out:
         yield keys.CC, m.ControlCommand(ti, "px4", row), ti
 
 
-def _hold(t_src: np.ndarray, v: np.ndarray, t: np.ndarray) -> np.ndarray:
-    i = np.clip(np.searchsorted(t_src, t, side="right") - 1, 0, len(t_src) - 1)
-    return v[i]
-
-
-def command_table(
-    topics: dict[str, Table], n_act: int, servo_map: tuple[int, ...]
-) -> tuple[np.ndarray, np.ndarray, str]:
-    """(boot times [us] (N,), commands (N, n_act), source topic) in the platform's ``u`` order:
-    throttle first, then surfaces. v1.14+: actuator_motors[0] + actuator_servos[servo_map];
-    older: actuator_controls_0 (throttle = control[3], surfaces = control[servo_map]);
-    last resort: actuator_outputs PWM (throttle (pwm-1000)/1000, surfaces (pwm-1500)/500,
-    outputs 0 = throttle, 1.. = surfaces in ``servo_map`` order)."""
-    servos, motors = topics.get("actuator_servos"), topics.get("actuator_motors")
-    if servos is not None and motors is not None and len(servos.get("timestamp", ())):
-        t = np.asarray(servos["timestamp"], np.int64)
-        s = _vec(servos, "control", max(servo_map) + 1, "actuator_servos")[:, list(servo_map)]
-        thr = _vec(motors, "control", 1, "actuator_motors")[:, 0]
-        thr = _hold(np.asarray(motors["timestamp"], np.int64), thr, t)
-        src = "actuator_servos+actuator_motors"
-    elif "actuator_controls_0" in topics:
-        tab = topics["actuator_controls_0"]
-        t = np.asarray(tab["timestamp"], np.int64)
-        c = _vec(tab, "control", 8, "actuator_controls_0")
-        thr, s, src = c[:, 3], c[:, list(servo_map)], "actuator_controls_0"
-    elif "actuator_outputs" in topics:
-        tab = topics["actuator_outputs"]
-        t = np.asarray(tab["timestamp"], np.int64)
-        o = _vec(tab, "output", max(servo_map) + 2, "actuator_outputs")
-        thr, s = (o[:, 0] - 1000.0) / 1000.0, (o[:, [i + 1 for i in servo_map]] - 1500.0) / 500.0
-        src = "actuator_outputs"
-    else:
-        raise UlogMapError(
-            "no actuator topic (actuator_servos/actuator_motors, "
-            "actuator_controls_0 or actuator_outputs)"
-        )
-    u = np.column_stack([np.clip(thr, 0.0, 1.0), np.clip(s, -1.0, 1.0)])[:, :n_act]
-    ok = np.all(np.isfinite(u), axis=1)
-    return t[ok], u[ok], src
-
-
-def convert(topics: dict[str, Table], n_act: int, servo_map: tuple[int, ...]) -> Iterator[Any]:
-    """All messages of a flight: (suffix, message, log time [GPS ns])."""
-    g = pick(topics, GPS_NAMES)
-    if g is None:
-        raise UlogMapError("no GNSS topic (sensor_gps or vehicle_gps_position)")
-    name, gtab = g
-    clock = ClockMap(np.asarray(gtab["timestamp"]), np.asarray(gtab["time_utc_usec"]), name)
+def convert(
+    topics: Topics,
+    params: dict[str, float],
+    names: tuple[str, ...],
+    overrides: tuple[MapSpec, ...] = (),
+    summary: ImportSummary | None = None,
+) -> Iterator[Any]:
+    """All messages of a flight: (suffix, message, log time [GPS ns]); ``summary`` (if given)
+    records each stream's source, the topics skipped and the actuator mapping."""
+    summary = summary if summary is not None else ImportSummary()
+    gname = choose_gps(topics, summary)
+    if gname is None:
+        raise UlogMapError("no GNSS topic with 3D fixes (sensor_gps or vehicle_gps_position)")
+    gtab = topics[gname]
+    clock = ClockMap(np.asarray(gtab["timestamp"]), np.asarray(gtab["time_utc_usec"]), gname)
     if "sensor_combined" not in topics:
         raise UlogMapError("no sensor_combined topic (IMU)")
-    yield from imu(topics["sensor_combined"], clock)
-    yield from gnss(name, gtab, clock)
-    yield from air(topics, clock)
-    t, u, _ = command_table(topics, n_act, servo_map)
-    yield from commands(t, u, clock)
+    yield from _recorded(imu(topics["sensor_combined"], clock), "sensor_combined", summary)
+    yield from _recorded(gnss(gname, gtab, clock), gname, summary)
+    aname = choose_airspeed(topics, summary)
+    if aname is not None:
+        yield from _recorded(airspeed(topics[aname], aname, clock), aname, summary)
+    bname = choose_baro(topics, summary)
+    if bname is not None:
+        yield from _recorded(baro(topics[bname], bname, clock), bname, summary)
+    try:
+        t, u = command_table(topics, params, names, overrides, summary)
+    except ActuatorMapError as exc:
+        raise UlogMapError(str(exc)) from exc
+    src = ", ".join(sorted({v.split("[")[0].lstrip("-(") for v in summary.mapping.values()}))
+    yield from _recorded(commands(t, u, clock), src, summary)
+
+
+def _recorded(items: Out, source: str, summary: ImportSummary) -> Out:
+    """Pass ``items`` through, adding one summary row per stream."""
+    times: dict[str, list[int]] = {}
+    for suffix, msg, t in items:
+        times.setdefault(suffix, []).append(t)
+        yield suffix, msg, t
+    for suffix, ts in times.items():
+        summary.add(suffix, source, np.asarray(ts, np.int64))
