@@ -25,6 +25,7 @@ NAV_VDM_REPLAY = "nav/vdm/replay"  # epochs recomputed by back-propagation
 REFERENCE_TRUTH = "reference/truth"
 REFERENCE_GNSS_POS = "reference/gnss/pos"  # every GNSS sample, outage or not (ingest)
 REFERENCE_GNSS_VEL = "reference/gnss/vel"
+REFERENCE_AUTOPILOT = "reference/autopilot"  # the autopilot's own EKF (ArduPilot XKF1): comparison
 CMD_GNSS_OUTAGE = "cmd/gnss_outage"
 CMD_REDUCE_STATE = "cmd/reduce_state"
 STATUS = "status"  # status/<service>

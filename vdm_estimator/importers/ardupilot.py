@@ -1,0 +1,121 @@
+"""``vdmnav import ardupilot FILE -o FLIGHT``: an ArduPilot DataFlash ``.bin`` or telemetry
+``.tlog`` -> a VDMNav flight log (read with pymavlink; ``docs/log-format.md``).
+
+Streams: IMU, GPS (+ GPA accuracies), RCOU through the SERVOn_* parameters
+(:mod:`.ardupilot_map`), ARSP, BARO, and EKF3's XKF1 as a comparison track on
+``reference/autopilot`` (``--no-ekf`` leaves it out). Prints the same summary as the ULog import.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from shared import keys
+from shared.flightlog import FlightInfo, FlightLogWriter
+from vdm_estimator.importers import ardupilot_map as am
+from vdm_estimator.importers.ardupilot_read import read_ardupilot
+from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
+from vdm_estimator.importers.csv_tables import DataImportError
+from vdm_estimator.importers.summary import ImportSummary
+from vdm_estimator.importers.ulog import map_arg
+from vdm_estimator.importers.ulog_actuators import MapSpec
+from vdm_estimator.importers.ulog_map import _recorded, commands
+from vdm_estimator.outages import parse_outage
+
+
+def _items(
+    path: Path, platform: str, overrides: tuple[MapSpec, ...], ekf: bool, s: ImportSummary
+) -> list[Any]:
+    log = read_ardupilot(path)
+    gps = am._best(log, "GPS", s, am._gps_ok)
+    c = am.clock(log, gps)
+    items: list[Any] = []
+    ik = am._best(log, "IMU", s)
+    if ik is None:
+        raise am.ApMapError("no IMU messages")
+    items += _recorded(am.imu(log.tables[ik], c), ik, s)
+    if gps is None:
+        raise am.ApMapError("no GPS messages with a 3D fix")
+    gpa = log.tables.get(gps.replace("GPS", "GPA"))
+    items += _recorded(am.gnss(log.tables[gps], gpa, c), gps, s)
+    ak = am._best(log, "ARSP", s)
+    if ak is not None:
+        items += _recorded(am.scalar(log.tables[ak], "Airspeed", keys.AIRSPEED, c, 0.5), ak, s)
+    bk = am._best(log, "BARO", s)
+    if bk is not None:
+        items += _recorded(am.scalar(log.tables[bk], "Alt", keys.BARO, c, 1.0), bk, s)
+    t, u = am.servo_commands(log, PLATFORM_ACTUATORS[platform], overrides, s)
+    items += _recorded(commands(t, u, c), "RCOU", s)
+    if ekf:
+        items += _recorded(am.ekf_track(log, c, s), "XKF1", s)
+    elif "XKF1" in log.tables:
+        s.skip("XKF1", "--no-ekf")
+    return items
+
+
+def import_ardupilot(
+    path: str | Path,
+    out: str | Path,
+    platform: str = "tp2",
+    overrides: tuple[MapSpec, ...] = (),
+    outages: tuple[tuple[float, float], ...] = (),
+    ekf: bool = True,
+) -> tuple[FlightInfo, ImportSummary]:
+    """Convert an ArduPilot log to a flight log at ``out``; raises :class:`DataImportError`."""
+    p = Path(path)
+    if platform not in PLATFORM_ACTUATORS:
+        raise DataImportError(f"unknown platform {platform!r}")
+    summary = ImportSummary()
+    try:
+        items = _items(p, platform, overrides, ekf, summary)
+    except (am.ApMapError, ValueError) as exc:
+        if isinstance(exc, DataImportError):
+            raise
+        raise DataImportError(f"{p}: {exc}") from exc
+    imu_t = [t for sfx, _, t in items if sfx == keys.IMU]
+    info = FlightInfo(
+        "imported-ardupilot",
+        platform,
+        min(imu_t),
+        (max(imu_t) - min(imu_t)) * 1e-9,
+        outages,
+        extra={"source": str(p.resolve())},
+    )
+    tmp = Path(out).with_suffix(Path(out).suffix + ".part")
+    with FlightLogWriter(tmp, info) as w:
+        for suffix, msg, t in items:
+            w.write(suffix, msg, log_time_ns=t)
+    tmp.replace(out)
+    return info, summary
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``ardupilot`` under ``vdmnav import``."""
+    p = subparsers.add_parser("ardupilot", help="import an ArduPilot DataFlash .bin or .tlog")
+    p.add_argument("file", help="ArduPilot log (.bin DataFlash or .tlog telemetry)")
+    p.add_argument("-o", "--output", required=True, help="flight log to write (.mcap)")
+    p.add_argument("--platform", default="tp2", choices=sorted(PLATFORM_ACTUATORS))
+    p.add_argument("--map", action="append", type=map_arg, default=[], metavar="NAME=[-]RCOU[n]",
+                   help="take command NAME from servo output n (normalised with SERVOn_MIN/MAX/"
+                   "TRIM, sign as given; repeatable)")  # fmt: skip
+    p.add_argument("--no-ekf", action="store_true", help="leave out the XKF1 comparison track")
+    p.add_argument("--outage", action="append", type=parse_outage, default=[],
+                   metavar="START:DUR", help="GNSS outage to store (repeatable)")  # fmt: skip
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the ArduPilot import; prints the error and returns 1 on bad input."""
+    try:
+        info, summary = import_ardupilot(
+            args.file, args.output, args.platform, tuple(args.map), tuple(args.outage),
+            not args.no_ekf,
+        )  # fmt: skip
+    except DataImportError as exc:
+        print(f"error: {exc}")
+        return 1
+    print(summary.format(info.t0_ns))
+    print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")
+    return 0
