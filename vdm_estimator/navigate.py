@@ -298,4 +298,35 @@ def run(args: argparse.Namespace) -> int:
     walls = ", ".join(f"{m} {w:.1f} s" for m, w in sol.meta["wall_s"].items())
     print(f"navigate: {', '.join(sol.methods)} over {info.duration_s:.0f} s of flight "
           f"(wall: {walls}) -> {args.output}")  # fmt: skip
-    return 0
+    problems = diagnose(sol.meta, args.methods, set(sol.methods))
+    return 2 if problems else 0
+
+
+#: a VDM run unhealthy on more than this fraction of its epochs fails ``navigate``
+UNHEALTHY_FAIL = 0.5
+
+
+def diagnose(meta: dict[str, Any], requested: Sequence[str], produced: set[str]) -> list[str]:
+    """Print each VDM run's integrity diagnostics (resets, gate rejections per sensor, time
+    unhealthy) on stderr; returns the problems that make ``navigate`` exit non-zero: a requested
+    method without a solution, or a VDM run unhealthy most of the flight."""
+    import sys
+
+    problems = [f"method {m!r} produced no solution" for m in requested if m not in produced]
+    for name, h in meta.get("health", {}).items():
+        st = meta.get("stats", {}).get(name, {})
+        rej = ", ".join(
+            f"{s} {v['rejected']}/{v['accepted'] + v['rejected']}"
+            for s, v in st.items() if v.get("accepted", 0) + v.get("rejected", 0)
+        )  # fmt: skip
+        flagged = ", ".join(f"{k} {100 * v:.0f} %" for k, v in h["flags"].items() if v > 0)
+        print(f"navigate: {name}: health resets {len(h['resets'])}, guard resets "
+              f"{h['guard_resets']}, unhealthy {100 * h['unhealthy_fraction']:.1f} % of "
+              f"{h['epochs']} epochs ({flagged or 'no flag'}); gate rejections {rej}",
+              file=sys.stderr)  # fmt: skip
+        if h["unhealthy_fraction"] > UNHEALTHY_FAIL:
+            problems.append(f"{name} unhealthy {100 * h['unhealthy_fraction']:.0f} % of the flight")
+    for p in problems:
+        print(f"navigate: error: {p}", file=sys.stderr)
+    meta["problems"] = problems
+    return problems

@@ -22,6 +22,7 @@ from shared import keys
 from shared.flightlog import FlightLog
 from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample
 from vdm_estimator.config import PlatformConfig
+from vdm_estimator.core.health import FLAGS, flag_names
 from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_reckoning
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
 from vdm_estimator.navigate import run_navigation
@@ -84,7 +85,23 @@ def vdm_arrays(raw: dict[str, Any], platform: str) -> dict[str, np.ndarray]:
         "t_ns": t, "lla": raw["lla"], "v_n": raw["v_n"], "q_nb": raw["q_nb"],
         "n_state": n_state, "step_ms": step_ms, "sigma": sigma, "wind_n": wind,
         "wind_sigma": wind_sd, "coef": coef, "coef_sigma": coef_sd,
+        "health": raw["health"], "mode": raw["mode"],
     }  # fmt: skip
+
+
+def health_summary(raw: dict[str, Any]) -> dict[str, Any]:
+    """Integrity of one VDM run (``core/health.py``): health resets (time, flags), the fraction
+    of epochs flagged unhealthy, and per flag the fraction of epochs it was set."""
+    flags = np.asarray(raw.get("health", np.zeros(0)), dtype=np.int64)
+    n = max(len(flags), 1)
+    resets = np.asarray(raw.get("health_resets", np.zeros((0, 2))), dtype=np.int64)
+    return {
+        "epochs": int(len(flags)),
+        "unhealthy_fraction": float(np.count_nonzero(flags) / n),
+        "flags": {k: float(np.count_nonzero(flags & b) / n) for k, b in FLAGS.items()},
+        "resets": [[int(t), flag_names(int(f))] for t, f in resets],
+        "guard_resets": int(raw.get("n_resets", 0)),
+    }
 
 
 def _per_epoch_step_ms(t_ns: np.ndarray, raw: dict[str, Any]) -> np.ndarray:
@@ -161,6 +178,7 @@ def navigate_methods(
         meta["wall_s"][name] = time.perf_counter() - t
         if name in VDM_VARIANTS and len(raw["t_ns"]):
             sol.add(name, **vdm_arrays(raw, cfg.name))
+            meta.setdefault("health", {})[name] = health_summary(raw)
             if "stats_full" in raw:
                 meta["stats"][name] = raw["stats_full"]
                 meta.setdefault("n_resets", {})[name] = raw["n_resets"]
