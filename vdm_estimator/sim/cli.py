@@ -71,6 +71,27 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="relative error of the truth aerodynamic/propulsion coefficients w.r.t. "
         "the a-priori ones, 0-1 (default: the truth YAML's, 0.2)",
     )
+    p.add_argument(
+        "--engine",
+        choices=("native", "jsbsim"),
+        default="native",
+        help="flight dynamics: our own 6-DoF model (default) or JSBSim (extra 'jsbsim'; needs "
+        "--aircraft-dir and --model)",
+    )
+    p.add_argument(
+        "--aircraft-dir",
+        type=Path,
+        default=None,
+        help="JSBSim aircraft folder holding MODEL/MODEL.xml (the wheel's own: python -c "
+        "'import jsbsim, os; print(os.path.join(jsbsim.get_default_root_dir(), \"aircraft\"))')",
+    )
+    p.add_argument("--model", default=None, help="JSBSim model name (e.g. c172p)")
+    p.add_argument(
+        "--jsbsim-config",
+        type=Path,
+        default=None,
+        help="how our autopilot flies the model (default configs/sim/jsbsim/MODEL.yaml)",
+    )
     p.add_argument("-o", "--output", type=Path, help="output flight log (.mcap)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
     p.set_defaults(func=run)
@@ -93,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
         perturbation=args.coef_error, wind_speed=args.wind_speed, wind_dir_deg=args.wind_dir,
         turbulence=args.turbulence, gnss_latency_s=args.gnss_latency_ms,
     )  # fmt: skip
+    if args.engine == "jsbsim":
+        return _run_jsbsim(args, settings)
     t = time.perf_counter()
     try:
         sim = simulate(args.scenario, settings)
@@ -105,6 +128,44 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.output}: {args.scenario} seed {args.seed}, {s['duration_s']:.0f} s, {n} messages "
           f"in {time.perf_counter() - t:.1f} s (height {s['h_min']:+.0f}..{s['h_max']:+.0f} m, "
           f"airspeed {s['V_min']:.1f}..{s['V_max']:.1f} m/s)")  # fmt: skip
+    return 0
+
+
+def _run_jsbsim(args: argparse.Namespace, settings: SimSettings) -> int:
+    """``vdmnav simulate --engine jsbsim``: fly, write, print the summary and real-time factor."""
+    if args.aircraft_dir is None or not args.model:
+        print("vdmnav simulate: --engine jsbsim needs --aircraft-dir DIR and --model NAME",
+              file=sys.stderr)  # fmt: skip
+        return 2
+    try:
+        import jsbsim  # noqa: F401
+    except ImportError:
+        print("vdmnav simulate: --engine jsbsim needs the 'jsbsim' package: "
+              "pip install -e '.[jsbsim]'", file=sys.stderr)  # fmt: skip
+        return 2
+    from vdm_estimator.sim.jsbsim_controls import ControlSignError
+    from vdm_estimator.sim.jsbsim_engine import flight_info_jsbsim, simulate_jsbsim
+    from vdm_estimator.sim.jsbsim_frames import JsbsimModelError
+    from vdm_estimator.sim.jsbsim_trim import JsbsimTrimError
+
+    t = time.perf_counter()
+    try:
+        jr = simulate_jsbsim(args.scenario, args.aircraft_dir, args.model, settings,
+                             args.jsbsim_config)  # fmt: skip
+        t_fly = time.perf_counter() - t
+        n = write_flight(jr.run, args.output, flight_info_jsbsim(jr))
+    except (KeyError, ValueError, SimulationError, OSError, JsbsimModelError, JsbsimTrimError,
+            ControlSignError) as exc:  # fmt: skip
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"vdmnav simulate: {msg}", file=sys.stderr)
+        return 1
+    s = summary(jr.run)
+    flown = jr.run.duration_s + jr.aircraft.settle_s
+    print(f"{args.output}: {args.scenario} seed {args.seed} on JSBSim {args.model}, "
+          f"{s['duration_s']:.0f} s, {n} messages in {time.perf_counter() - t:.1f} s "
+          f"(JSBSim {flown / t_fly:.1f}x real time incl. trim and {jr.aircraft.settle_s:.0f}-s "
+          f"settle; height {s['h_min']:+.0f}..{s['h_max']:+.0f} m, airspeed "
+          f"{s['V_min']:.1f}..{s['V_max']:.1f} m/s)")  # fmt: skip
     return 0
 
 

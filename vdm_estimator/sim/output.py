@@ -259,10 +259,11 @@ def flight_info(run: SimRun) -> FlightInfo:
                       run.settings.seed, extra)  # fmt: skip
 
 
-def write_flight(run: SimRun, path: str | Path) -> int:
-    """Write the flight log of ``run`` to ``path``; returns the number of messages."""
+def write_flight(run: SimRun, path: str | Path, info: FlightInfo | None = None) -> int:
+    """Write the flight log of ``run`` to ``path`` (metadata ``info``, default
+    :func:`flight_info`); returns the number of messages."""
     items = messages(run)
-    with FlightLogWriter(path, flight_info(run)) as w:
+    with FlightLogWriter(path, flight_info(run) if info is None else info) as w:
         for suffix, log_ns, msg in items:
             w.write(suffix, msg, log_ns)
     return len(items)

@@ -159,6 +159,20 @@ class Flight:
         return int(round(1.0 / (rate_hz * self.dt_store)))
 
 
+def step_rates(st: SimSettings, imu_cfg: dict[str, Any], sens: dict[str, Any]) -> tuple[int, int]:
+    """(IMU rate, integration rate) [Hz] of a flight: the integration rate is the smallest
+    multiple of the IMU rate at or above ``st.sim_rate_hz``; ``ValueError`` for rates that do
+    not fit the sensors' (each must divide the IMU rate)."""
+    imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
+    if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
+        raise ValueError(f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")
+    for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
+        r = float(sens[grp]["rate_hz"])
+        if imu_rate % r:
+            raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
+    return imu_rate, imu_rate * max(1, math.ceil(st.sim_rate_hz / imu_rate))
+
+
 def prepare(name: str, settings: SimSettings | None = None) -> Flight:
     """Set up scenario ``name`` for a run (:func:`simulate` in one loop, or
     :class:`~vdm_estimator.sim.live.LiveSim` chunk by chunk): checks, wind, trim, mission,
@@ -173,14 +187,7 @@ def prepare(name: str, settings: SimSettings | None = None) -> Flight:
     model = perturb(load_truth(sc.platform), st.perturbation)
     imu_cfg = load_imu(st.imu or sc.imu)
     sens = sensors_with_latency(load_sensors(), st)
-    imu_rate = int(st.imu_rate_hz or imu_cfg["rate_hz"])
-    if not 100 <= imu_rate <= 2000 or 10**9 % imu_rate:
-        raise ValueError(f"simulate: IMU rate {imu_rate} Hz must be in [100, 2000] and divide 1e9")
-    sim_rate = imu_rate * max(1, math.ceil(st.sim_rate_hz / imu_rate))
-    for grp in ("gnss", "baro", "airspeed", "rpm", "reference"):
-        r = float(sens[grp]["rate_hz"])
-        if imu_rate % r:
-            raise ValueError(f"sensors.yaml: {grp}.rate_hz {r} must divide the IMU rate {imu_rate}")
+    imu_rate, sim_rate = step_rates(st, imu_cfg, sens)
     dt = 1.0 / sim_rate
     n_steps = int(round(duration * sim_rate))
     r_wind, r_clock = _rngs(st.seed, 2)
