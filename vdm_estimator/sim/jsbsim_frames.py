@@ -68,7 +68,7 @@ def check_model(aircraft_dir: Path, model: str) -> Path:
         found = sorted(p.name for p in aircraft_dir.iterdir() if (p / f"{p.name}.xml").is_file())
         raise JsbsimModelError(
             f"--model {model!r}: {xml} not found (models in {aircraft_dir}: "
-            f"{', '.join(found[:20]) or 'none'}{' ...' if len(found) > 20 else ''})"
+            f"{', '.join(found) or 'none'})"
         )
     return xml
 
