@@ -105,8 +105,10 @@ sensors:
     wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
   baro:
-    enabled: {value: false, unit: "-", description: "fuse barometric height", source: "off by default (paper: IMU+GNSS)"}
+    enabled: {value: true, unit: "-", description: "fuse barometric height whenever the flight log has one (a baro offset state is estimated)", source: "issue: the baro is fused whenever the log has one"}
     sigma_m: {value: 1.0, unit: m, min: 0, max: 100, description: "barometric height noise", source: "chosen"}
+    bias_sigma_m: {value: 10.0, unit: m, min: 0, max: 1000, description: "initial 1-sigma of the baro offset state (baro = h + offset)", source: "chosen: a pressure altimeter set to an unknown QNH"}
+    bias_random_walk: {value: 0.05, unit: m/sqrt(s), min: 0, max: 10, description: "random walk of the baro offset", source: "chosen: ~1.5 m drift over 10 min"}
     period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
     wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}

@@ -22,7 +22,7 @@ import numpy as np
 
 from shared.rotations import quat_to_dcm
 from vdm_estimator.core.model import Arr
-from vdm_estimator.platforms.base import VdmPlatform, actuator_steady_state
+from vdm_estimator.platforms.base import VdmPlatform, actuator_steady_state, baro_bias_sigmas
 
 
 class ConventionalState(Protocol):
@@ -104,6 +104,8 @@ def initial_state(
         x[L.sx("coef")] = [prior[n].value for n in names]
         P[L.sdx("coef"), L.sdx("coef")] = np.diag([prior[n].sigma ** 2 for n in names])
     _init_wind(platform, nav, x, P, tas)
+    sb = L.sdx("baro_bias")
+    P[sb, sb] = baro_bias_sigmas(cfg)[0] ** 2  # offset 0: learnt from GNSS while aided
     _cap_block(P, L.sdx("bias_w"), platform.tuning.init.bias_w_sigma_max)
     return x, 0.5 * (P + P.T)
 

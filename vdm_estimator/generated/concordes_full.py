@@ -18,15 +18,15 @@ Arr = npt.NDArray[np.float64]
 
 PLATFORM = "concordes"
 LAYOUT = "full"
-N_X = 41
-N_DX = 40
+N_X = 42
+N_DX = 41
 N_U = 3
 N_P = 27
-N_W = 34
-STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 14), 'act': (27, 3), 'wind': (30, 3), 'bias_f': (33, 3), 'bias_w': (36, 3), 'wind_mean': (39, 2)}
-ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 14), 'act': (26, 3), 'wind': (29, 3), 'bias_f': (32, 3), 'bias_w': (35, 3), 'wind_mean': (38, 2)}
-NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 3), 'coef': (9, 14), 'wind': (23, 3), 'bias_f': (26, 3), 'bias_w': (29, 3), 'wind_mean': (32, 2)}
-X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx0", "C_Fx_alpha2", "C_Fy0", "C_Fy_beta", "C_Fz0", "C_Fz_alpha", "C_Mx0", "C_Mx_da", "C_My0", "C_My_de", "C_Mz_beta", "a_n", "a_dL", "a_dR", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", )
+N_W = 35
+STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 14), 'act': (27, 3), 'wind': (30, 3), 'bias_f': (33, 3), 'bias_w': (36, 3), 'wind_mean': (39, 2), 'baro_bias': (41, 1)}
+ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 14), 'act': (26, 3), 'wind': (29, 3), 'bias_f': (32, 3), 'bias_w': (35, 3), 'wind_mean': (38, 2), 'baro_bias': (40, 1)}
+NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 3), 'coef': (9, 14), 'wind': (23, 3), 'bias_f': (26, 3), 'bias_w': (29, 3), 'wind_mean': (32, 2), 'baro_bias': (34, 1)}
+X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx0", "C_Fx_alpha2", "C_Fy0", "C_Fy_beta", "C_Fz0", "C_Fz_alpha", "C_Mx0", "C_Mx_da", "C_My0", "C_My_de", "C_Mz_beta", "a_n", "a_dL", "a_dR", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", "bbaro", )
 U_NAMES: tuple[str, ...] = ("u_throttle", "u_elevon_left", "u_elevon_right", )
 P_NAMES: tuple[str, ...] = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D", "rho", "tau_n", "gain_n", "offset_n", "tau_dL", "gain_dL", "offset_dL", "tau_dR", "gain_dR", "offset_dR", "r_bI_x", "r_bI_y", "r_bI_z", "r_bG_x", "r_bG_y", "r_bG_z", )
 COEF_NAMES: tuple[str, ...] = ("C_FT1", "C_FT2", "C_FT3", "C_Fx0", "C_Fx_alpha2", "C_Fy0", "C_Fy_beta", "C_Fz0", "C_Fz_alpha", "C_Mx0", "C_Mx_da", "C_My0", "C_My_de", "C_Mz_beta", )
@@ -45,7 +45,7 @@ WGS_OMEGA = 7.292115e-05
 
 @numba.njit(cache=True)
 def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:41] in place."""
+    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:42] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -205,11 +205,12 @@ def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[38] = 0
     out[39] = 0
     out[40] = 0
+    out[41] = 0
 
 
 @numba.njit(cache=True)
 def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:40, 0:40] in place."""
+    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:41, 0:41] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -977,7 +978,7 @@ def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Noise-input matrix d(dx_dot)/dw. Writes out[0:40, 0:34] in place."""
+    """Noise-input matrix d(dx_dot)/dw. Writes out[0:41, 0:35] in place."""
     q0 = x[6]
     q1 = x[7]
     q2 = x[8]
@@ -1032,6 +1033,7 @@ def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[37, 31] = 1
     out[38, 32] = 1
     out[39, 33] = 1
+    out[40, 34] = 1
 
 
 @numba.njit(cache=True)
@@ -1144,7 +1146,7 @@ def h_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:40] in place."""
+    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:41] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -1731,7 +1733,7 @@ def h_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:40] in place."""
+    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:41] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1849,7 +1851,7 @@ def h_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:40] in place."""
+    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:41] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1940,14 +1942,16 @@ def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 def h_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     """Observation model of baro. Writes out[0:1] in place."""
     h = x[2]
-    out[0] = h
+    bbaro = x[41]
+    out[0] = bbaro + h
 
 
 @numba.njit(cache=True)
 def H_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:40] in place."""
+    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:41] in place."""
     out[:, :] = 0.0
     out[0, 2] = -1
+    out[0, 40] = 1
 
 
 @numba.njit(cache=True)
@@ -1972,7 +1976,7 @@ def h_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:40] in place."""
+    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:41] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -2020,6 +2024,6 @@ def h_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:40] in place."""
+    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:41] in place."""
     out[:, :] = 0.0
     out[0, 26] = 60

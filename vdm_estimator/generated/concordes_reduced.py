@@ -18,15 +18,15 @@ Arr = npt.NDArray[np.float64]
 
 PLATFORM = "concordes"
 LAYOUT = "reduced"
-N_X = 27
-N_DX = 26
+N_X = 28
+N_DX = 27
 N_U = 3
 N_P = 41
-N_W = 20
-STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'act': (13, 3), 'wind': (16, 3), 'bias_f': (19, 3), 'bias_w': (22, 3), 'wind_mean': (25, 2)}
-ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'act': (12, 3), 'wind': (15, 3), 'bias_f': (18, 3), 'bias_w': (21, 3), 'wind_mean': (24, 2)}
-NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 3), 'wind': (9, 3), 'bias_f': (12, 3), 'bias_w': (15, 3), 'wind_mean': (18, 2)}
-X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "a_n", "a_dL", "a_dR", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", )
+N_W = 21
+STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'act': (13, 3), 'wind': (16, 3), 'bias_f': (19, 3), 'bias_w': (22, 3), 'wind_mean': (25, 2), 'baro_bias': (27, 1)}
+ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'act': (12, 3), 'wind': (15, 3), 'bias_f': (18, 3), 'bias_w': (21, 3), 'wind_mean': (24, 2), 'baro_bias': (26, 1)}
+NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 3), 'wind': (9, 3), 'bias_f': (12, 3), 'bias_w': (15, 3), 'wind_mean': (18, 2), 'baro_bias': (20, 1)}
+X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "a_n", "a_dL", "a_dR", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", "bbaro", )
 U_NAMES: tuple[str, ...] = ("u_throttle", "u_elevon_left", "u_elevon_right", )
 P_NAMES: tuple[str, ...] = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D", "rho", "tau_n", "gain_n", "offset_n", "tau_dL", "gain_dL", "offset_dL", "tau_dR", "gain_dR", "offset_dR", "r_bI_x", "r_bI_y", "r_bI_z", "r_bG_x", "r_bG_y", "r_bG_z", "C_FT1", "C_FT2", "C_FT3", "C_Fx0", "C_Fx_alpha2", "C_Fy0", "C_Fy_beta", "C_Fz0", "C_Fz_alpha", "C_Mx0", "C_Mx_da", "C_My0", "C_My_de", "C_Mz_beta", )
 COEF_NAMES: tuple[str, ...] = ("C_FT1", "C_FT2", "C_FT3", "C_Fx0", "C_Fx_alpha2", "C_Fy0", "C_Fy_beta", "C_Fz0", "C_Fz_alpha", "C_Mx0", "C_Mx_da", "C_My0", "C_My_de", "C_Mz_beta", )
@@ -45,7 +45,7 @@ WGS_OMEGA = 7.292115e-05
 
 @numba.njit(cache=True)
 def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:27] in place."""
+    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:28] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -191,11 +191,12 @@ def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[24] = 0
     out[25] = 0
     out[26] = 0
+    out[27] = 0
 
 
 @numba.njit(cache=True)
 def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:26, 0:26] in place."""
+    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:27, 0:27] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -830,7 +831,7 @@ def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Noise-input matrix d(dx_dot)/dw. Writes out[0:26, 0:20] in place."""
+    """Noise-input matrix d(dx_dot)/dw. Writes out[0:27, 0:21] in place."""
     q0 = x[6]
     q1 = x[7]
     q2 = x[8]
@@ -871,6 +872,7 @@ def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[23, 17] = 1
     out[24, 18] = 1
     out[25, 19] = 1
+    out[26, 20] = 1
 
 
 @numba.njit(cache=True)
@@ -983,7 +985,7 @@ def h_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:26] in place."""
+    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:27] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -1472,7 +1474,7 @@ def h_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:26] in place."""
+    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:27] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1590,7 +1592,7 @@ def h_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:26] in place."""
+    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:27] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1681,14 +1683,16 @@ def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 def h_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     """Observation model of baro. Writes out[0:1] in place."""
     h = x[2]
-    out[0] = h
+    bbaro = x[27]
+    out[0] = bbaro + h
 
 
 @numba.njit(cache=True)
 def H_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:26] in place."""
+    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:27] in place."""
     out[:, :] = 0.0
     out[0, 2] = -1
+    out[0, 26] = 1
 
 
 @numba.njit(cache=True)
@@ -1713,7 +1717,7 @@ def h_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:26] in place."""
+    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:27] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -1761,6 +1765,6 @@ def h_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:26] in place."""
+    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:27] in place."""
     out[:, :] = 0.0
     out[0, 12] = 60

@@ -18,15 +18,15 @@ Arr = npt.NDArray[np.float64]
 
 PLATFORM = "tp2"
 LAYOUT = "full"
-N_X = 49
-N_DX = 48
+N_X = 50
+N_DX = 49
 N_U = 4
 N_P = 30
-N_W = 42
-STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 21), 'act': (34, 4), 'wind': (38, 3), 'bias_f': (41, 3), 'bias_w': (44, 3), 'wind_mean': (47, 2)}
-ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 21), 'act': (33, 4), 'wind': (37, 3), 'bias_f': (40, 3), 'bias_w': (43, 3), 'wind_mean': (46, 2)}
-NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'coef': (10, 21), 'wind': (31, 3), 'bias_f': (34, 3), 'bias_w': (37, 3), 'wind_mean': (40, 2)}
-X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", )
+N_W = 43
+STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'coef': (13, 21), 'act': (34, 4), 'wind': (38, 3), 'bias_f': (41, 3), 'bias_w': (44, 3), 'wind_mean': (47, 2), 'baro_bias': (49, 1)}
+ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'coef': (12, 21), 'act': (33, 4), 'wind': (37, 3), 'bias_f': (40, 3), 'bias_w': (43, 3), 'wind_mean': (46, 2), 'baro_bias': (48, 1)}
+NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'coef': (10, 21), 'wind': (31, 3), 'bias_f': (34, 3), 'bias_w': (37, 3), 'wind_mean': (40, 2), 'baro_bias': (42, 1)}
+X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", "bbaro", )
 U_NAMES: tuple[str, ...] = ("u_throttle", "u_aileron", "u_elevator", "u_rudder", )
 P_NAMES: tuple[str, ...] = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D", "rho", "tau_n", "gain_n", "offset_n", "tau_da", "gain_da", "offset_da", "tau_de", "gain_de", "offset_de", "tau_dr", "gain_dr", "offset_dr", "r_bI_x", "r_bI_y", "r_bI_z", "r_bG_x", "r_bG_y", "r_bG_z", )
 COEF_NAMES: tuple[str, ...] = ("C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", )
@@ -45,7 +45,7 @@ WGS_OMEGA = 7.292115e-05
 
 @numba.njit(cache=True)
 def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:49] in place."""
+    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:50] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -229,11 +229,12 @@ def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[46] = 0
     out[47] = 0
     out[48] = 0
+    out[49] = 0
 
 
 @numba.njit(cache=True)
 def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:48, 0:48] in place."""
+    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:49, 0:49] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -1135,7 +1136,7 @@ def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Noise-input matrix d(dx_dot)/dw. Writes out[0:48, 0:42] in place."""
+    """Noise-input matrix d(dx_dot)/dw. Writes out[0:49, 0:43] in place."""
     q0 = x[6]
     q1 = x[7]
     q2 = x[8]
@@ -1198,6 +1199,7 @@ def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[45, 39] = 1
     out[46, 40] = 1
     out[47, 41] = 1
+    out[48, 42] = 1
 
 
 @numba.njit(cache=True)
@@ -1322,7 +1324,7 @@ def h_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:48] in place."""
+    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:49] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -2038,7 +2040,7 @@ def h_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:48] in place."""
+    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:49] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -2156,7 +2158,7 @@ def h_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:48] in place."""
+    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:49] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -2247,14 +2249,16 @@ def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 def h_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     """Observation model of baro. Writes out[0:1] in place."""
     h = x[2]
-    out[0] = h
+    bbaro = x[49]
+    out[0] = bbaro + h
 
 
 @numba.njit(cache=True)
 def H_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:48] in place."""
+    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:49] in place."""
     out[:, :] = 0.0
     out[0, 2] = -1
+    out[0, 48] = 1
 
 
 @numba.njit(cache=True)
@@ -2279,7 +2283,7 @@ def h_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:48] in place."""
+    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:49] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -2327,6 +2331,6 @@ def h_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:48] in place."""
+    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:49] in place."""
     out[:, :] = 0.0
     out[0, 33] = 60

@@ -18,15 +18,15 @@ Arr = npt.NDArray[np.float64]
 
 PLATFORM = "tp2"
 LAYOUT = "reduced"
-N_X = 28
-N_DX = 27
+N_X = 29
+N_DX = 28
 N_U = 4
 N_P = 51
-N_W = 21
-STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'act': (13, 4), 'wind': (17, 3), 'bias_f': (20, 3), 'bias_w': (23, 3), 'wind_mean': (26, 2)}
-ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'act': (12, 4), 'wind': (16, 3), 'bias_f': (19, 3), 'bias_w': (22, 3), 'wind_mean': (25, 2)}
-NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'wind': (10, 3), 'bias_f': (13, 3), 'bias_w': (16, 3), 'wind_mean': (19, 2)}
-X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", )
+N_W = 22
+STATE_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'quat': (6, 4), 'omega': (10, 3), 'act': (13, 4), 'wind': (17, 3), 'bias_f': (20, 3), 'bias_w': (23, 3), 'wind_mean': (26, 2), 'baro_bias': (28, 1)}
+ERROR_BLOCKS: dict[str, tuple[int, int]] = {'pos': (0, 3), 'vel': (3, 3), 'att': (6, 3), 'omega': (9, 3), 'act': (12, 4), 'wind': (16, 3), 'bias_f': (19, 3), 'bias_w': (22, 3), 'wind_mean': (25, 2), 'baro_bias': (27, 1)}
+NOISE_BLOCKS: dict[str, tuple[int, int]] = {'force': (0, 3), 'ang_acc': (3, 3), 'act': (6, 4), 'wind': (10, 3), 'bias_f': (13, 3), 'bias_w': (16, 3), 'wind_mean': (19, 2), 'baro_bias': (21, 1)}
+X_NAMES: tuple[str, ...] = ("lat", "lon", "h", "vN", "vE", "vD", "q0", "q1", "q2", "q3", "wx", "wy", "wz", "a_n", "a_da", "a_de", "a_dr", "wN", "wE", "wD", "bfx", "bfy", "bfz", "bwx", "bwy", "bwz", "wmN", "wmE", "bbaro", )
 U_NAMES: tuple[str, ...] = ("u_throttle", "u_aileron", "u_elevator", "u_rudder", )
 P_NAMES: tuple[str, ...] = ("m", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D", "rho", "tau_n", "gain_n", "offset_n", "tau_da", "gain_da", "offset_da", "tau_de", "gain_de", "offset_de", "tau_dr", "gain_dr", "offset_dr", "r_bI_x", "r_bI_y", "r_bI_z", "r_bG_x", "r_bG_y", "r_bG_z", "C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", )
 COEF_NAMES: tuple[str, ...] = ("C_FT1", "C_FT2", "C_FT3", "C_Fx1", "C_Fx_alpha", "C_Fx_alpha2", "C_Fx_beta2", "C_Fy1", "C_Fz1", "C_Fz_alpha", "C_Mx_da", "C_Mx_beta", "C_Mx_wx", "C_Mx_wz", "C_My1", "C_My_de", "C_My_wy", "C_My_alpha", "C_Mz_dr", "C_Mz_wz", "C_Mz_beta", )
@@ -45,7 +45,7 @@ WGS_OMEGA = 7.292115e-05
 
 @numba.njit(cache=True)
 def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:28] in place."""
+    """Continuous-time state derivative x_dot, eq. (1)-(6). Writes out[0:29] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -208,11 +208,12 @@ def f(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[25] = 0
     out[26] = 0
     out[27] = 0
+    out[28] = 0
 
 
 @numba.njit(cache=True)
 def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:27, 0:27] in place."""
+    """Error-state Jacobian of the continuous-time error dynamics. Writes out[0:28, 0:28] in place."""
     lat = x[0]
     h = x[2]
     vN = x[3]
@@ -926,7 +927,7 @@ def F(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Noise-input matrix d(dx_dot)/dw. Writes out[0:27, 0:21] in place."""
+    """Noise-input matrix d(dx_dot)/dw. Writes out[0:28, 0:22] in place."""
     q0 = x[6]
     q1 = x[7]
     q2 = x[8]
@@ -968,6 +969,7 @@ def G(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     out[24, 18] = 1
     out[25, 19] = 1
     out[26, 20] = 1
+    out[27, 21] = 1
 
 
 @numba.njit(cache=True)
@@ -1092,7 +1094,7 @@ def h_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_imu(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:27] in place."""
+    """Jacobian of h_imu w.r.t. the error state. Writes out[0:6, 0:28] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -1658,7 +1660,7 @@ def h_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_pos(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:27] in place."""
+    """Jacobian of h_gnss_pos w.r.t. the error state. Writes out[0:3, 0:28] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1776,7 +1778,7 @@ def h_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:27] in place."""
+    """Jacobian of h_gnss_vel w.r.t. the error state. Writes out[0:3, 0:28] in place."""
     lat = x[0]
     h = x[2]
     q0 = x[6]
@@ -1867,14 +1869,16 @@ def H_gnss_vel(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 def h_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
     """Observation model of baro. Writes out[0:1] in place."""
     h = x[2]
-    out[0] = h
+    bbaro = x[28]
+    out[0] = bbaro + h
 
 
 @numba.njit(cache=True)
 def H_baro(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:27] in place."""
+    """Jacobian of h_baro w.r.t. the error state. Writes out[0:1, 0:28] in place."""
     out[:, :] = 0.0
     out[0, 2] = -1
+    out[0, 27] = 1
 
 
 @numba.njit(cache=True)
@@ -1899,7 +1903,7 @@ def h_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_airspeed(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:27] in place."""
+    """Jacobian of h_airspeed w.r.t. the error state. Writes out[0:1, 0:28] in place."""
     vN = x[3]
     vE = x[4]
     vD = x[5]
@@ -1947,6 +1951,6 @@ def h_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
 
 @numba.njit(cache=True)
 def H_rpm(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
-    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:27] in place."""
+    """Jacobian of h_rpm w.r.t. the error state. Writes out[0:1, 0:28] in place."""
     out[:, :] = 0.0
     out[0, 12] = 60

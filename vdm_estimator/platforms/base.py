@@ -170,6 +170,7 @@ class VdmPlatform:
             "bias_f": np.full(3, pn.bias_f),
             "bias_w": np.full(3, pn.bias_w),
             "wind_mean": np.full(2, self.tuning.wind.mean_sigma),
+            "baro_bias": np.array([baro_bias_sigmas(self.cfg)[1]]),
         }
         if "coef" in nb:
             prior = {c.name: c.sigma for c in self.cfg.coefficients}
@@ -252,6 +253,20 @@ class VdmPlatform:
         if not self.reduced:
             return dict(zip(names, (float(v) for v in x[self.layout.sx("coef")]), strict=True))
         return {n: float(self.p[self.model.p_index(n)]) for n in names}
+
+
+#: barometer offset: initial 1-sigma [m] and random walk [m/sqrt(s)] when the config gives none
+BARO_BIAS_SIGMA_M, BARO_BIAS_RW = 10.0, 0.05
+
+
+def baro_bias_sigmas(cfg: PlatformConfig) -> tuple[float, float]:
+    """Initial sigma [m] and random walk [m/sqrt(s)] of the baro offset state
+    (``sensors.baro.bias_sigma_m``, ``sensors.baro.bias_random_walk``)."""
+    baro = cfg.sensors.get("baro")
+    noise = {} if baro is None else baro.noise
+    s0 = noise.get("bias_sigma_m", (BARO_BIAS_SIGMA_M,))[0]
+    rw = noise.get("bias_random_walk", (BARO_BIAS_RW,))[0]
+    return float(s0), float(rw)
 
 
 def actuator_steady_state(cfg: PlatformConfig, u: Arr) -> Arr:

@@ -1,7 +1,7 @@
 """State, error-state, input, parameter and noise layouts, declared once per platform.
 
 full    = pos(3) vel(3) quat(4) omega(3) coef(n_c) act(n_a) wind(3) bias_f(3) bias_w(3)
-          wind_mean(2)
+          wind_mean(2) baro_bias(1)
 reduced = the same without ``coef``; the coefficients move to the end of the parameter vector p.
 Error state: ``quat`` (4) becomes ``att`` (3, body-frame rotation vector), ``pos`` is NED metres.
 """
@@ -118,11 +118,13 @@ def make_layout(platform: PlatformSpec, variant: str) -> Layout:
         # slow mean horizontal wind (N, E) the gust wind decays to (random walk; the Gauss-Markov
         # coupling is the platform's, docs/estimator.md "Wind model")
         Block("wind_mean", ("wmN", "wmE"), "wind_mean", 2),
+        # barometric height offset (random walk): baro = h + b_baro
+        Block("baro_bias", ("bbaro",), "baro_bias", 1),
     ]
     act_p = tuple(f"{k}_{a}" for a in platform.actuators for k in ("tau", "gain", "offset"))
     p_names = BASE_P + act_p + LEVER_P + (() if full else platform.coefficients)
     noise: list[tuple[str, int]] = [("force", 3), ("ang_acc", 3), ("act", len(acts))]
     if full:
         noise.append(("coef", len(platform.coefficients)))
-    noise += [("wind", 3), ("bias_f", 3), ("bias_w", 3), ("wind_mean", 2)]
+    noise += [("wind", 3), ("bias_f", 3), ("bias_w", 3), ("wind_mean", 2), ("baro_bias", 1)]
     return Layout(platform, variant, tuple(blocks), p_names, tuple(noise))

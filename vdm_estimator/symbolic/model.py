@@ -59,7 +59,7 @@ def build_model(layout: Layout, with_noise: bool = False) -> Model:
 
     With ``with_noise`` the process-noise vector w enters the dynamics (for G): body force
     noise rotated to NED in eq. (2), angular-acceleration noise in (4), and additive random
-    walks on actuators, coefficients (full only), wind, biases and the mean wind.
+    walks on actuators, coefficients (full only), wind, biases, the mean wind and the baro offset.
     """
     plat = layout.platform
     x, u, p = layout.x_syms(), layout.u_syms(), layout.p_syms()
@@ -109,7 +109,7 @@ def build_model(layout: Layout, with_noise: bool = False) -> Model:
         for i, n in enumerate(acts)
     ]
     coef_dot = list(wv("coef")) if layout.variant == "full" else []
-    tail = [*a_dot, *wv("wind"), *wv("bias_f"), *wv("bias_w"), *wv("wind_mean")]
+    tail = [*a_dot, *wv("wind"), *wv("bias_f"), *wv("bias_w"), *wv("wind_mean"), *wv("baro_bias")]
     m = Model(layout, prog, x, u, p, w)
     m.f = [*r_dot, *v_dot, *q_dot, *om_dot, *coef_dot, *tail]
     m.rate = [*r_dot, *v_dot, *w_eff, *om_dot, *coef_dot, *tail]
@@ -150,6 +150,6 @@ def _observations(
                          X["h"] - lever_n[2]]  # fmt: skip
     v_n = sp.Matrix([X["vN"], X["vE"], X["vD"]])
     m.obs["gnss_vel"] = list(v_n + R * om.cross(r_G) - wie.cross(lever_n))
-    m.obs["baro"] = [X["h"]]
+    m.obs["baro"] = [X["h"] + X["bbaro"]]
     m.obs["airspeed"] = [V_x]
     m.obs["rpm"] = [60 * X["a_n"]]
