@@ -186,6 +186,17 @@ def _wire(spec: FieldSpec, v: Any) -> Any:
     return v
 
 
+def _finite(spec: FieldSpec, wire: Any, msg: Message) -> bool:
+    c = spec.category
+    if c == F_FLOAT:
+        return not isinstance(wire, float) or wire - wire == 0.0
+    if c in (F_VEC, F_VAR):
+        return all(x - x == 0.0 for x in wire)
+    if c == F_MATRIX:
+        return bool(np.all(np.isfinite(getattr(msg, spec.name))))
+    return True
+
+
 class _FallbackError(Exception):
     """Internal: value outside the fast path, use the reference encoder."""
 
@@ -200,11 +211,14 @@ def _encoder(cls: type[Message]) -> Callable[[Message], bytes]:
 def _make_encoder(cls: type[Message]) -> Callable[[Message], bytes]:
     specs = field_specs(cls)
     head = {"k": cls.KIND, "v": cls.SCHEMA_VERSION}
+    finite = cls.FINITE
 
     def encode_msg(msg: Message) -> bytes:
         body = dict(head)
         for spec in specs:
             body[spec.name] = _wire(spec, getattr(msg, spec.name))
+        if finite and not all(_finite(s, body[s.name], msg) for s in specs):
+            raise _FallbackError  # the reference encoder names the non-finite field
         return bytes(msgpack.packb(body, use_bin_type=True))
 
     return encode_msg

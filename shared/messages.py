@@ -260,11 +260,30 @@ def _to_wire(value: Any) -> Any:
 
 
 def encode(msg: Message) -> bytes:
-    """Encode a message as msgpack bytes (see module docstring for the layout)."""
+    """Encode a message as msgpack bytes (see module docstring for the layout).
+
+    Raises :class:`MessageError` for a non-finite number in a message whose kind requires
+    finite values (what :func:`decode` would refuse is never sent)."""
     body: dict[str, Any] = {"k": msg.KIND, "v": msg.SCHEMA_VERSION}
     for f in dataclasses.fields(msg):
         body[f.name] = _to_wire(getattr(msg, f.name))
+    if msg.FINITE:
+        check_finite(msg)
     return bytes(msgpack.packb(body, use_bin_type=True))
+
+
+def check_finite(msg: Message) -> None:
+    """Raise :class:`MessageError` naming the first non-finite numeric field of ``msg``."""
+    for f in dataclasses.fields(msg):
+        v = getattr(msg, f.name)
+        if isinstance(v, float):
+            ok = math.isfinite(v)
+        elif isinstance(v, tuple | np.ndarray):
+            ok = bool(np.all(np.isfinite(np.asarray(v, dtype=np.float64))))
+        else:
+            continue
+        if not ok:
+            raise MessageError(f"{msg.KIND}.{f.name}: non-finite value, not encoded")
 
 
 _HINTS: dict[type[Message], dict[str, Any]] = {}

@@ -33,7 +33,10 @@ from typing import Any, Self
 import zenoh
 
 from shared import keys
+from shared.errors import run_guarded
+from shared.limits import SampleLimits, check
 from shared.messages import Message, MessageError, Status
+from shared.stamp_guard import FUTURE, StampGuard
 
 try:  # the fast codec (byte-identical, ~10x faster) when present
     from shared.flightlog_codec import decode, encode
@@ -55,6 +58,12 @@ INBOX_SIZE = 100_000
 MAX_BATCH = 200  # items between two flushes at most (see Service.spin)
 _LOG_FIRST_REJECTS = 5
 _LOG_EVERY_REJECT = 1000
+#: largest payload a service decodes [bytes] (the largest message, a VdmInit, is ~2 KB)
+MAX_PAYLOAD_BYTES = 65_536
+#: kinds whose stamp moves a service's flight clock (checked by its StampGuard)
+STAMPED_KINDS = frozenset({"imu", "gnss_pos", "gnss_vel", "baro", "airspeed", "rpm", "cc"})
+#: reasons a payload is rejected (each a status counter; ``rejected`` is their sum)
+MALFORMED, WRONG_KIND, OVERSIZE = "malformed", "wrong_kind", "oversize"
 
 
 def gps_now_ns() -> int:
@@ -96,7 +105,18 @@ class Service:
         self.name = config.name
         self.vehicle = config.vehicle
         self.stop = config.stop
-        self.counters: dict[str, int] = {"received": 0, "rejected": 0, "late": 0, "dropped": 0}
+        self.counters: dict[str, int] = {
+            "received": 0, "rejected": 0, "late": 0, "dropped": 0, OVERSIZE: 0, FUTURE: 0,
+        }  # fmt: skip
+        #: plausibility limits and the flight-clock guard applied by :meth:`decode`
+        self.limits = SampleLimits()
+        host = config.get("host_clock_ahead_s")
+        self.stamps = StampGuard(
+            float(config.get("max_ahead_s", 2.0)),
+            int(config.get("jump_confirm", 10)),
+            None if host is None else float(host),
+            gps_now_ns,
+        )
         self.metrics: dict[str, float] = {}
         self._proc_sum = 0.0
         self._proc_n = 0
@@ -131,9 +151,19 @@ class Service:
             self._pubs[suffix] = pub
         return pub
 
-    def publish(self, suffix: str, msg: Message) -> None:
-        """Encode and put ``msg`` on ``vdmnav/<vehicle>/<suffix>``."""
-        self.publisher(suffix).put(encode(msg))
+    def publish(self, suffix: str, msg: Message) -> bool:
+        """Encode and put ``msg`` on ``vdmnav/<vehicle>/<suffix>``. A message the codec refuses
+        (non-finite numbers: never sent) is counted ``unpublishable``, logged, and False."""
+        try:
+            payload = encode(msg)
+        except MessageError as exc:
+            self.count("unpublishable")
+            n = self.counters["unpublishable"]
+            if n <= _LOG_FIRST_REJECTS or n % _LOG_EVERY_REJECT == 0:
+                log.error("%s: not publishing #%d on %s: %s", self.name, n, suffix, exc)
+            return False
+        self.publisher(suffix).put(payload)
+        return True
 
     # ---- inbox -----------------------------------------------------------------------------
     def subscribe(self, suffix: str) -> None:
@@ -146,6 +176,9 @@ class Service:
         counters = self.counters
 
         def on_sample(sample: zenoh.Sample) -> None:
+            if len(sample.payload) > MAX_PAYLOAD_BYTES:
+                counters[OVERSIZE] += 1  # not copied; folded into ``rejected`` by status()
+                return
             try:
                 inbox.put_nowait((str(sample.key_expr), sample.payload.to_bytes()))
             except queue.Full:
@@ -172,6 +205,9 @@ class Service:
             key = str(sample.key_expr)
             if key[cut:] not in want:
                 return
+            if len(sample.payload) > MAX_PAYLOAD_BYTES:
+                counters[OVERSIZE] += 1
+                return
             try:
                 inbox.put_nowait((key, sample.payload.to_bytes()))
             except queue.Full:
@@ -180,20 +216,52 @@ class Service:
         self._subs.append(self.session.declare_subscriber(self.key(prefix + "/**"), on_sample))
 
     def decode(
-        self, payload: bytes, where: str, cls: type[Message] | None = None
+        self,
+        payload: bytes,
+        where: str,
+        cls: type[Message] | None = None,
+        *,
+        check_values: bool = True,
     ) -> Message | None:
-        """Decode a payload; on failure count ``rejected``, log (rate-limited) and return None."""
+        """Decode a payload; None (counted with its reason, logged rate-limited) if it is
+        too large, malformed, of another type than ``cls``, or (``check_values``) beyond the
+        plausibility limits (:mod:`shared.limits`) or stamped in the future
+        (:mod:`shared.stamp_guard`, the kinds of ``STAMPED_KINDS``)."""
+        if len(payload) > MAX_PAYLOAD_BYTES:
+            self.counters[OVERSIZE] += 1  # folded into ``rejected`` by status()
+            self._log(OVERSIZE, where, f"{len(payload)} bytes > {MAX_PAYLOAD_BYTES}")
+            return None
         try:
             msg = decode(payload)
-            if cls is not None and not isinstance(msg, cls):
-                raise MessageError(f"expected {cls.KIND}, got {msg.KIND}")
         except MessageError as exc:
-            self.counters["rejected"] += 1
-            n = self.counters["rejected"]
-            if n <= _LOG_FIRST_REJECTS or n % _LOG_EVERY_REJECT == 0:
-                log.warning("%s: rejected payload #%d on %s: %s", self.name, n, where, exc)
+            self.reject(MALFORMED, where, str(exc))
             return None
+        if cls is not None and not isinstance(msg, cls):
+            self.reject(WRONG_KIND, where, f"expected {cls.KIND}, got {msg.KIND}")
+            return None
+        if check_values:
+            bad = check(msg, self.limits)
+            if bad is not None:
+                self.reject(bad[0], where, bad[1])
+                return None
+            if msg.KIND in STAMPED_KINDS:
+                why = self.stamps.check(msg.t_ns)
+                if why is not None:
+                    self.reject(FUTURE, where, why)
+                    return None
         return msg
+
+    def reject(self, reason: str, where: str, detail: str) -> None:
+        """Count a rejected sample under ``reason`` (and ``rejected``) and log it (the first
+        five and every 1000th rejection)."""
+        self.count(reason)
+        self.counters["rejected"] += 1
+        self._log(reason, where, detail)
+
+    def _log(self, reason: str, where: str, detail: str) -> None:
+        n = self.counters["rejected"] + self.counters[OVERSIZE]
+        if n <= _LOG_FIRST_REJECTS or n % _LOG_EVERY_REJECT == 0:
+            log.warning("%s: rejected #%d on %s (%s): %s", self.name, n, where, reason, detail)
 
     def spin(
         self,
@@ -270,9 +338,11 @@ class Service:
         metrics["proc_mean_ms"] = 1e3 * self._proc_sum / self._proc_n if self._proc_n else 0.0
         metrics["proc_max_ms"] = 1e3 * self._proc_max
         metrics["inbox"] = float(self._inbox.qsize())
-        return Status(
-            t_ns=gps_now_ns(), source=self.name, counters=dict(self.counters), metrics=metrics
-        )
+        counters = dict(self.counters)
+        # oversize payloads are counted by the subscriber callbacks too (never copied)
+        counters["rejected"] += counters[OVERSIZE]
+        counters["clock_jumps"] = self.stamps.jumps
+        return Status(t_ns=gps_now_ns(), source=self.name, counters=counters, metrics=metrics)
 
     def publish_status(self) -> None:
         """Publish the status now and reset the per-period processing metrics."""
@@ -344,16 +414,21 @@ def install_signal_handlers(stop: threading.Event) -> None:
 
 
 def main(name: str, args: argparse.Namespace, run: RunFn) -> int:
-    """Run one service process to completion; returns the exit code (0 on a clean stop)."""
-    logging.basicConfig(
-        level=getattr(args, "log_level", "INFO").upper(),
-        format=f"%(asctime)s {name} %(levelname)s %(message)s",
-    )
-    config = config_from_args(name, args)
-    install_signal_handlers(config.stop)
-    with open_session(config.zenoh) as session:
-        run(config, session)
-    return 0
+    """Run one service process to completion; returns the exit code (0 on a clean stop, 1
+    with one line on stderr for a bad argument, configuration or file: ``shared.errors``)."""
+
+    def go() -> int:
+        logging.basicConfig(
+            level=str(getattr(args, "log_level", "INFO")).upper(),
+            format=f"%(asctime)s {name} %(levelname)s %(message)s",
+        )
+        config = config_from_args(name, args)
+        install_signal_handlers(config.stop)
+        with open_session(config.zenoh) as session:
+            run(config, session)
+        return 0
+
+    return run_guarded(name, go)
 
 
 def add_service_parser(

@@ -9,6 +9,8 @@ import logging
 import sys
 from collections.abc import Sequence
 
+from shared.errors import run_guarded
+
 #: Modules that register subcommands, in help order.
 SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.demo",
@@ -56,7 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "func"):
         parser.print_help()
         return 2
-    return int(args.func(args))
+    return run_guarded(f"vdmnav {args.command}", lambda: int(args.func(args)))
 
 
 if __name__ == "__main__":

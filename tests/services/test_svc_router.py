@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import zenoh
-from svc_helpers import REPO, free_port, spawn_service, stop_service, wait_for
+from svc_helpers import REPO, free_port, matching, spawn_service, stop_service, wait_for
 
 from shared.service import alive_key
 from shared.zenoh_session import ZenohSettings
@@ -49,3 +52,85 @@ def test_router_process_relays() -> None:
         rc_router, err_router = stop_service(router)
     assert rc_svc == 0, err_svc
     assert rc_router == 0, err_router
+
+
+DEPLOYED = REPO / "deploy" / "zenoh" / "onboard-router.json5"
+
+
+def test_router_uses_a_given_config_as_written() -> None:
+    """The systemd form: the deployed json5's listeners (onboard and ground link) are used,
+    not replaced by the default, and its message-size cap is kept."""
+    from services.router import build_parser, router_settings
+
+    p = argparse.ArgumentParser()
+    build_parser(p)
+    conf = router_settings(p.parse_args(["--zenoh-config", str(DEPLOYED)])).to_config()
+    assert json.loads(conf.get_json("listen/endpoints")) == [
+        "tcp/127.0.0.1:7447",
+        "tcp/0.0.0.0:7448",
+    ]
+    assert json.loads(conf.get_json("mode")) == "router"
+    assert conf.get_json("transport/link/rx/max_message_size") == "131072"
+    # a flag given on the command line still overrides the file
+    conf = router_settings(
+        p.parse_args(["--zenoh-config", str(DEPLOYED), "--listen", "tcp/127.0.0.1:1"])
+    ).to_config()
+    assert json.loads(conf.get_json("listen/endpoints")) == ["tcp/127.0.0.1:1"]
+
+
+def test_router_process_opens_every_listener_of_its_file(tmp_path: Path) -> None:
+    """The deployed file with its two ports moved to free ones: a client reaches the router on
+    both (before the fix the second, ground-link listener never opened)."""
+    onboard, ground = free_port(), free_port()
+    text = DEPLOYED.read_text().replace(":7447", f":{onboard}").replace(":7448", f":{ground}")
+    cfg = tmp_path / "router.json5"
+    cfg.write_text(text.replace("0.0.0.0", "127.0.0.1"))
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    router = subprocess.Popen(
+        [sys.executable, "-m", "services.router", "--zenoh-config", str(cfg)],
+        cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )  # fmt: skip
+    try:
+        for port in (onboard, ground):
+            got: list[zenoh.Session] = []
+            ep = f"tcp/127.0.0.1:{port}"
+            assert wait_for(lambda ep=ep, got=got: bool(got) or _keep(got, _open_client(ep)), 20), (
+                port
+            )
+            got[0].close()
+    finally:
+        rc, err = stop_service(router)
+    assert rc == 0, err
+
+
+def _keep(into: list[zenoh.Session], s: zenoh.Session | None) -> bool:
+    if s is not None:
+        into.append(s)
+    return s is not None
+
+
+def test_router_refuses_oversized_messages() -> None:
+    """A 10-MB put through the router (default settings) never reaches a subscriber; normal
+    samples after it still do. (Clients: two peers would link directly once gossip told them
+    of each other, and a service caps what it decodes itself, ``shared.service``.)"""
+    from services.router import build_parser, router_settings
+
+    ep = f"tcp/127.0.0.1:{free_port()}"
+    p = argparse.ArgumentParser()
+    build_parser(p)
+    router = zenoh.open(router_settings(p.parse_args(["--listen", ep])).to_config())
+    peer = ZenohSettings(mode="client", connect=(ep,))
+    sizes: list[int] = []
+    try:
+        with zenoh.open(peer.to_config()) as sub_s, zenoh.open(peer.to_config()) as pub_s:
+            _sub = sub_s.declare_subscriber("t/**", lambda s: sizes.append(len(s.payload)))
+            pub = pub_s.declare_publisher("t/x", congestion_control=zenoh.CongestionControl.BLOCK)
+            assert wait_for(lambda: matching(pub), 10)
+            pub.put(b"a" * 100)
+            assert wait_for(lambda: sizes == [100], 10), sizes
+            pub.put(b"b" * 10_000_000)
+            pub.put(b"c" * 200)
+            assert wait_for(lambda: 200 in sizes, 10), sizes
+            assert max(sizes) < 1_000_000, sizes
+    finally:
+        router.close()
