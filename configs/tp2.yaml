@@ -94,6 +94,8 @@ sensors:
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
     bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
     bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
+    accel_full_scale: {value: 98.0665, unit: m/s^2, min: 1, max: 10000, description: "accelerometer measuring range per axis: a larger sample is rejected at decode (shared/limits.py)", source: "STIM318 10 g version"}
+    gyro_full_scale: {value: 6.9813, unit: rad/s, min: 0.1, max: 100, description: "gyro measuring range per axis: a larger sample is rejected at decode", source: "STIM318 400 deg/s"}
   gnss_pos:
     sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
     period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}

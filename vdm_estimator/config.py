@@ -381,7 +381,7 @@ def parse_platform_config(data: Any, path: str = "<memory>") -> PlatformConfig:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: top level must be a mapping")
     r = _Reader(path, data)
-    return PlatformConfig(
+    return _physical(PlatformConfig(
         path=path,
         name=r.string("platform.name"),
         kind=r.string("platform.kind", PLATFORM_KINDS),
@@ -399,7 +399,35 @@ def parse_platform_config(data: Any, path: str = "<memory>") -> PlatformConfig:
         r_bP=_vec3(r, "lever_arms.r_bP"),
         sensors=_sensors(r),
         filter=_filter(r),
-    )
+    ))  # fmt: skip
+
+
+def _physical(cfg: PlatformConfig) -> PlatformConfig:
+    """Physical limits checked in code, whatever optional ``min``/``max`` the YAML gives:
+    positive mass, geometry, air density and time constants (the inertia tensor's positive
+    definiteness is checked by ``_inertia``), positive periods, non-negative noise."""
+    where = cfg.path
+    positive = {
+        "airframe.mass": cfg.mass, "airframe.S": cfg.S, "airframe.b": cfg.b,
+        "airframe.c": cfg.c, "airframe.D": cfg.D, "atmosphere.rho": cfg.rho,
+        "filter.period_s": cfg.filter.period_s, "filter.retention_s": cfg.filter.retention_s,
+    }  # fmt: skip
+    for i, a in enumerate(cfg.actuators):
+        positive[f"actuators[{i}].tau"] = a.tau
+    for name, sc in cfg.sensors.items():
+        positive[f"sensors.{name}.period_s"] = sc.period_s
+    for key, v in positive.items():
+        if not v > 0.0:
+            raise ConfigError(f"{where}: {key}: must be > 0, got {v}")
+    for name, sc in cfg.sensors.items():
+        for nk, vals in sc.noise.items():
+            if any(x < 0.0 for x in vals):
+                raise ConfigError(f"{where}: sensors.{name}.{nk}: must be >= 0, got {vals}")
+        if sc.wait_s < 0.0:
+            raise ConfigError(f"{where}: sensors.{name}.wait_s: must be >= 0, got {sc.wait_s}")
+    if cfg.filter.buffer_capacity < 1:
+        raise ConfigError(f"{where}: filter.buffer_capacity: must be >= 1")
+    return cfg
 
 
 def resolve_config_path(name_or_path: str | Path) -> Path:

@@ -27,7 +27,7 @@ from vdm_estimator.core.model import Arr
 from vdm_estimator.core.vdm import build_vdm
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.navigator import GiiNav
-from vdm_estimator.outages import in_outage, parse_outage
+from vdm_estimator.outages import check_spans, in_outage, parse_outage
 
 #: flight-log key suffix -> VDM stream name
 STREAMS = {
@@ -249,7 +249,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"warning: {problem}")
     info = flight.info
     spans = args.outage if args.outage is not None else list(info.outages)
+    if args.outage is not None and info.duration_s > 0:
+        check_spans(spans, info.duration_s)
     sol = navigate_methods(flight, cfg, spans, args.methods, args.reduce_after, args.imu)
+    empty = [m for m, a in sol.methods.items() if not len(a.get("t_ns", ()))]
+    if not sol.methods or len(empty) == len(sol.methods):
+        print(f"error: {args.flight}: no usable data: no method produced a solution")
+        return 1
     sol.meta["flight"] = str(args.flight)
     sol.save(args.output)
     walls = ", ".join(f"{m} {w:.1f} s" for m, w in sol.meta["wall_s"].items())

@@ -22,6 +22,16 @@ def parse_outage(text: str) -> tuple[float, float]:
     return a, b
 
 
+def check_spans(spans: Iterable[tuple[float, float]], flight_s: float) -> None:
+    """Raise ValueError naming a span that ends beyond a flight of ``flight_s`` seconds."""
+    for start, dur in spans:
+        if start + dur > flight_s + 1e-9:
+            raise ValueError(
+                f"--outage {start:g}:{dur:g} ends at {start + dur:g} s, beyond the end of the "
+                f"flight ({flight_s:g} s)"
+            )
+
+
 def outage_windows_ns(t0_ns: int, spans: Iterable[tuple[float, float]]) -> list[tuple[int, int]]:
     """``[start_ns, end_ns)`` windows of ``spans`` after ``t0_ns``."""
     return [(t0_ns + round(s * 1e9), t0_ns + round((s + d) * 1e9)) for s, d in spans]

@@ -21,7 +21,7 @@ from services.gcs_bridge.rerun_log import RerunLog
 from services.gcs_bridge.track import ReferenceTrack, SolutionTrack, to_frame
 from shared import keys
 from shared.messages import GnssOutageCommand, GnssPos, Message, NavSolution, Reference
-from shared.service import Service, ServiceConfig
+from shared.service import WRONG_KIND, Service, ServiceConfig
 
 log = logging.getLogger(__name__)
 
@@ -83,8 +83,7 @@ class GcsBridge(Service):
             self._unexpected(key, msg)
 
     def _unexpected(self, key: str, msg: Message) -> None:
-        self.count("rejected")
-        log.warning("unexpected %s on %s", msg.KIND, key)
+        self.reject(WRONG_KIND, key, f"unexpected {msg.KIND}")
 
     def _ned(self, lla: tuple[float, float, float]) -> np.ndarray:
         from shared.earth import lla_to_ned

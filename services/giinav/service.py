@@ -17,11 +17,13 @@ import numpy as np
 import zenoh
 
 from shared import keys
-from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample, Message, NavSolution
+from shared.limits import OUT_OF_RANGE, load_limits
+from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample, Message, NavSolution, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit, empty_matrix
 from shared.service import Service, ServiceConfig, encode
+from vdm_estimator.config import resolve_config_path
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
-from vdm_estimator.giinav.navigator import GiiNav, GiiNavSolution, VdmInitialState
+from vdm_estimator.giinav.navigator import GUARD, IMU_GAP, GiiNav, GiiNavSolution, VdmInitialState
 
 log = logging.getLogger(__name__)
 
@@ -79,6 +81,7 @@ class GiiNavService(Service):
         super().__init__(session, config)
         platform = str(config.get("platform", "tp2"))
         self.gii = GiiNav(giinav_config(platform, str(config.get("imu", "stim318"))))
+        self.limits = load_limits(resolve_config_path(platform))  # IMU full scale
         self.every = int(config.get("publish_every", DEFAULT_PUBLISH_EVERY))
         if self.every < 1:
             raise ValueError(f"giinav: publish_every must be >= 1, got {self.every}")
@@ -98,8 +101,7 @@ class GiiNavService(Service):
         try:
             imu = self.apply(msg)
         except ValueError as exc:
-            self.count("rejected")
-            log.warning("giinav: rejected %s on %s: %s", msg.KIND, key, exc)
+            self.reject(OUT_OF_RANGE, key, f"{msg.KIND}: {exc}")
             return
         gii = self.gii
         if imu and gii.aligned and self.n_imu % self.every == 0:
@@ -133,6 +135,20 @@ class GiiNavService(Service):
             gii.process_airspeed(msg.t_ns, msg.tas_mps)
             self.counters["airspeed"] += 1
         return False
+
+    def status(self) -> Status:
+        """Status with GiiNav's gate rejections, rejection resets, too-old samples, duplicated
+        GNSS fixes and re-alignments (after an IMU gap, by the numerical guard) folded in."""
+        gii = getattr(self, "gii", None)  # status is first published by the base constructor
+        if gii is not None:
+            st = gii.stats.values()
+            self.counters["gated"] = sum(s.rejected for s in st)
+            self.counters["recovered"] = sum(s.recovered for s in st)
+            self.counters["too_old"] = sum(s.too_old for s in st)
+            self.counters["duplicate"] = gii.duplicates
+            self.counters["realigned_gap"] = gii.resets[IMU_GAP]
+            self.counters["guard_resets"] = gii.resets[GUARD]
+        return super().status()
 
     def _on_init_query(self, query: zenoh.Query) -> None:
         data = self.init_bytes

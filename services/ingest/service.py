@@ -15,6 +15,7 @@ import zenoh
 
 from services.ingest.gate import REPLAYED_SUFFIXES, OutageGate, route
 from shared import keys
+from shared.limits import OUT_OF_RANGE
 from shared.messages import GnssOutageCommand, Message
 from shared.service import Service, ServiceConfig
 
@@ -41,8 +42,7 @@ class Ingest(Service):
             try:
                 self.gate.command(cmd)
             except ValueError as exc:
-                self.count("rejected")
-                log.warning("outage command rejected: %s", exc)
+                self.reject(OUT_OF_RANGE, key, f"outage command: {exc}")
                 return
             self.counters["outages"] = self.gate.started
             log.info("GNSS outage %s (%.1f s)", "on" if cmd.active else "off", cmd.duration_s)

@@ -2,9 +2,11 @@
 
 Payloads are stored as received (after a successful decode; rejected payloads are counted, not
 stored). Log time is the arrival time (host clock as GPS time) by default, or the message's own
-stamp with ``log_time: stamp``. The flight info is written when the file is opened: scenario
-``recorded`` (or ``--scenario``), ``t0_ns`` = start time, duration 0, no outages (outage
-commands are in the ``cmd/gnss_outage`` channel).
+stamp with ``log_time: stamp``. A key carries one message kind (``EXPECTED_KINDS``; a key not
+listed keeps the first kind recorded on it): a payload of another kind is rejected and counted
+``wrong_kind`` (a log with two kinds on one topic cannot be read back). The flight info is
+written when the file is opened: scenario ``recorded`` (or ``--scenario``), ``t0_ns`` = start
+time, duration 0, no outages (outage commands are in the ``cmd/gnss_outage`` channel).
 """
 
 from __future__ import annotations
@@ -16,9 +18,27 @@ import zenoh
 
 from shared import keys
 from shared.flightlog import FlightInfo, FlightLogWriter
-from shared.service import Service, ServiceConfig, gps_now_ns
+from shared.service import WRONG_KIND, Service, ServiceConfig, gps_now_ns
 
 log = logging.getLogger(__name__)
+
+
+#: the message kind each known key carries (``status/<service>`` keys carry ``status``)
+EXPECTED_KINDS: dict[str, str] = {
+    keys.IMU: "imu", keys.GNSS_POS: "gnss_pos", keys.GNSS_VEL: "gnss_vel", keys.BARO: "baro",
+    keys.AIRSPEED: "airspeed", keys.RPM: "rpm", keys.CC_RAW: "cc_raw", keys.CC: "cc",
+    keys.TIME_SYNC: "time_sync", keys.TIME_MODEL: "status", keys.NAV_GIINAV: "nav",
+    keys.NAV_GIINAV_INIT: "vdm_init", keys.NAV_VDM: "nav", keys.NAV_VDM_REPLAY: "nav",
+    keys.REFERENCE_TRUTH: "reference", keys.REFERENCE_GNSS_POS: "gnss_pos",
+    keys.REFERENCE_GNSS_VEL: "gnss_vel", keys.CMD_GNSS_OUTAGE: "gnss_outage",
+}  # fmt: skip
+
+
+def expected_kind(suffix: str) -> str | None:
+    """The kind a key must carry, None if the key is not a known one."""
+    if suffix.startswith(keys.STATUS + "/"):
+        return "status"
+    return EXPECTED_KINDS.get(suffix)
 
 
 class Recorder(Service):
@@ -29,17 +49,22 @@ class Recorder(Service):
         self.writer = writer
         self.by_stamp = config.get("log_time", "arrival") == "stamp"
         self.counters["written"] = 0
+        self.kinds: dict[str, str] = {}  # kind of each key recorded so far
         self.subscribe("**")
 
     def handle(self, key: str, payload: bytes) -> None:
         """Store one payload under its key's suffix."""
-        msg = self.decode(payload, key)
+        msg = self.decode(payload, key, check_values=False)  # a recorder keeps implausible data
         if msg is None:
             return
         try:
             suffix = keys.suffix_of(key)
-        except ValueError:
-            self.count("rejected")
+        except ValueError as exc:
+            self.reject(WRONG_KIND, key, str(exc))
+            return
+        want = expected_kind(suffix) or self.kinds.setdefault(suffix, msg.KIND)
+        if want != msg.KIND:
+            self.reject(WRONG_KIND, key, f"{msg.KIND} on a key that carries {want}")
             return
         now = gps_now_ns()
         log_ns = msg.t_ns if self.by_stamp and msg.t_ns > 0 else now

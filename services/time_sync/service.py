@@ -19,7 +19,7 @@ import zenoh
 from services.time_sync.rls import ClockModel
 from shared import keys
 from shared.messages import ControlCommand, ControlCommandRaw, Status, TimeSync
-from shared.service import Service, ServiceConfig
+from shared.service import WRONG_KIND, Service, ServiceConfig
 
 log = logging.getLogger(__name__)
 
@@ -49,8 +49,7 @@ class TimeSyncService(Service):
         elif isinstance(msg, ControlCommandRaw):
             self.on_cc(msg)
         elif msg is not None:
-            self.count("rejected")
-            log.warning("unexpected %s on %s", msg.KIND, key)
+            self.reject(WRONG_KIND, key, f"unexpected {msg.KIND}")
 
     def on_pair(self, msg: TimeSync) -> None:
         """Update the model and publish it; release held commands once valid."""
@@ -79,6 +78,14 @@ class TimeSyncService(Service):
         t = self.model.to_gps_ns(msg.t_ap_ns)
         self.publish(keys.CC, ControlCommand(t_ns=t, source=msg.source, u=msg.u))
         self.counters["published"] += 1
+
+    def status(self) -> Status:
+        """Status with the clock model's gate rejections and resets folded in."""
+        model = getattr(self, "model", None)  # status is first published by the base constructor
+        if model is not None:
+            self.counters["model_rejected"] = int(model.rejected)
+            self.counters["model_resets"] = int(model.resets)
+        return super().status()
 
     def model_status(self, t_ns: int) -> Status:
         """The clock model as a :class:`Status` sample (layout in the module doc)."""

@@ -46,9 +46,10 @@ from services.vdm.output import (
 )
 from services.vdm.predictor import Predictor
 from shared import keys
+from shared.limits import load_limits
 from shared.messages import ControlCommand, Message, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
-from shared.service import Service, ServiceConfig
+from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.manager import ResourceManager
@@ -75,6 +76,7 @@ class VdmService(Service):
             raise ValueError(f"vdm: latency must be one of {LATENCY_MODES}, got {self.latency!r}")
         wait = config.get("gnss_wait_s", 0.0 if self.latency == "rollback" else None)
         self.cfg: PlatformConfig = with_gnss_wait(cfg, None if wait is None else float(wait))
+        self.limits = load_limits(cfg.path)  # IMU full scale, number of actuators
         self.pred: Predictor | None = None
         self.published_k = -1  # newest epoch published on nav/vdm
         ra = config.get("reduce_after")
@@ -88,7 +90,8 @@ class VdmService(Service):
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
-                     "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
+                     "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
+                     "recovered"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -114,7 +117,7 @@ class VdmService(Service):
         if msg is None:
             return
         if suffix in STREAMS and not _matches_stream(suffix, msg):
-            self.count("rejected")
+            self.reject(WRONG_KIND, key, f"{msg.KIND} on {suffix}")
             return
         if self.rm is None:
             self.pending.append((suffix, msg))
@@ -166,8 +169,7 @@ class VdmService(Service):
             try:
                 z, R = rm.streams[name].sensor.measurement(msg)
             except (ValueError, TypeError) as exc:
-                self.count("rejected")
-                log.warning("vdm: rejected %s: %s", suffix, exc)
+                self.reject(MALFORMED, suffix, str(exc))
                 return
             if name in GNSS_STREAMS:
                 self.held.append((name, msg.t_ns, z, R))
@@ -263,6 +265,8 @@ class VdmService(Service):
             self.counters["too_old"] = sum(s.too_old for s in st)
             self.counters["duplicate"] = sum(s.duplicate for s in st)
             self.counters["missed"] = sum(s.missed for s in st)
+            self.counters["gated"] = sum(s.rejected for s in st)  # innovation-gate rejections
+            self.counters["recovered"] = sum(s.recovered for s in st)  # rejection resets
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
         self.metrics["pending"] = float(len(getattr(self, "pending", ())))

@@ -104,3 +104,31 @@ def test_param_vector_by_name_and_overrides() -> None:
         dict(zip(cfg2.coefficient_names, cfg2.coefficient_values(), strict=True))["C_Fz_alpha"]
         == -4.0
     )
+
+
+@pytest.mark.parametrize(
+    "edit,match",
+    [
+        (lambda d: d["airframe"]["mass"].update(value=-11.0), r"airframe\.mass: must be > 0"),
+        (lambda d: d["actuators"][1]["tau"].update(value=0.0), r"actuators\[1\]\.tau: must be > 0"),
+        (lambda d: d["airframe"]["Ixx"].update(value=-0.5), "not positive definite"),
+        (lambda d: d["filter"]["period_s"].update(value=0.0), r"filter\.period_s: must be > 0"),
+    ],
+)
+def test_physical_limits_hold_without_yaml_bounds(edit: Any, match: str) -> None:
+    """Physical limits are checked in code: a YAML without min/max cannot give a negative mass
+    (before: ran, a 20-s outage 41.8 m instead of 17.1 m) or tau = 0 (ZeroDivisionError)."""
+    data = _raw("tp2")
+    _walk = [data]
+    while _walk:  # drop every min/max of the file
+        node = _walk.pop()
+        if isinstance(node, dict):
+            node.pop("min", None)
+            node.pop("max", None)
+            _walk.extend(node.values())
+        elif isinstance(node, list):
+            _walk.extend(node)
+    parse_platform_config(data, "cfg.yaml")  # still valid as shipped
+    edit(data)
+    with pytest.raises(ConfigError, match=match):
+        parse_platform_config(data, "cfg.yaml")

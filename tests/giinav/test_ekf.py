@@ -82,8 +82,24 @@ def test_outlier_is_gated_and_counted(truth_wind: Truth) -> None:
     assert not nav.process_gnss_pos(int(truth_wind.t_ns[k]), bad, np.ones(3))
     assert nav.stats["gnss_pos"].rejected == 1
     assert np.array_equal(nav.solution().lla, before)
-    assert nav.process_gnss_pos(int(truth_wind.t_ns[k]), truth_wind.gnss_lla[j], np.ones(3))
+    # a second fix with the same stamp is a duplicate (dropped); 1 ns later it is another fix
+    assert not nav.process_gnss_pos(int(truth_wind.t_ns[k]), truth_wind.gnss_lla[j], np.ones(3))
+    assert nav.duplicates == 1
+    assert nav.process_gnss_pos(int(truth_wind.t_ns[k]) + 1, truth_wind.gnss_lla[j], np.ones(3))
     assert nav.stats["gnss_pos"].accepted == 1
+
+
+def test_duplicated_fixes_are_fused_once(truth_wind: Truth) -> None:
+    """The same GNSS fix delivered 1000 times is fused once: the position sigma is that of
+    one fix (before the deduplication, 0.12 -> 0.05 m: overconfident)."""
+    once, many = _short_nav(truth_wind), _short_nav(truth_wind)
+    j = int(np.searchsorted(truth_wind.gnss_idx, 300))
+    t = int(truth_wind.t_ns[truth_wind.gnss_idx[j]])
+    once.process_gnss_pos(t, truth_wind.gnss_lla[j], np.ones(3))
+    for _ in range(1000):
+        many.process_gnss_pos(t, truth_wind.gnss_lla[j], np.ones(3))
+    assert many.duplicates == 999 and many.stats["gnss_pos"].accepted == 1
+    assert np.array_equal(once.solution().covariance, many.solution().covariance)
 
 
 def test_too_old_measurement_is_counted(truth_wind: Truth) -> None:

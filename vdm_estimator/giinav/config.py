@@ -95,7 +95,11 @@ class GiiNavConfig:
     covariance propagations; ``wind_states`` adds wind NED (3) to the error state (dead-reckoning
     baseline); ``wind_rw`` [m/s/sqrt(s)] horizontal and ``wind_rw_down`` vertical wind random walk;
     ``airspeed_sigma`` [m/s] TAS noise; ``sideslip_sigma`` [m/s] synthetic zero lateral air
-    velocity; ``airborne_speed`` [m/s] and ``airborne_hold_s`` [s] the VDM hand-over rule.
+    velocity; ``airborne_speed`` [m/s] and ``airborne_hold_s`` [s] the VDM hand-over rule;
+    ``realign_gap_s`` [s] the IMU gap after which the navigator re-aligns in the air (the EKF
+    propagates steps < 1 s only); ``guard_max_speed`` [m/s] and ``guard_height_m`` [m] the
+    numerical guard (a non-finite or absurd state re-aligns too); ``dedup_window`` how many
+    recent GNSS stamps per stream are kept to drop duplicated fixes.
     """
 
     imu: ImuNoise = field(default_factory=ImuNoise.stim318)
@@ -114,6 +118,10 @@ class GiiNavConfig:
     init_yaw_sigma: float = 10.0 * _DEG
     airborne_speed: float = 12.0
     airborne_hold_s: float = 5.0
+    realign_gap_s: float = 1.0  # an IMU gap this long [s]: re-align in the air
+    guard_max_speed: float = 300.0  # numerical guard: |v_n| beyond this [m/s] is absurd
+    guard_height_m: tuple[float, float] = (-2000.0, 50_000.0)  # and a height outside this
+    dedup_window: int = 32  # GNSS stamps remembered per stream to drop duplicated fixes
 
     def __post_init__(self) -> None:
         if not 0.5 < self.gate_prob < 1.0:
@@ -124,3 +132,7 @@ class GiiNavConfig:
             raise ValueError("GiiNavConfig.lever_gnss must have 3 elements [m, body]")
         if self.max_delay_s < 0.0:
             raise ValueError(f"GiiNavConfig.max_delay_s must be >= 0, got {self.max_delay_s}")
+        if not 0.0 < self.realign_gap_s <= 1.0:
+            raise ValueError(
+                f"GiiNavConfig.realign_gap_s must be in (0, 1], got {self.realign_gap_s}"
+            )

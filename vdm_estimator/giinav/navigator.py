@@ -5,11 +5,18 @@ Units/frames (``docs/conventions.md``): time ``t_ns`` int GPS ns; ``lla`` [rad, 
 ``f_b`` [m/s^2], ``omega_b`` [rad/s] IMU interval averages stamped at the interval end;
 ``bias_f`` [m/s^2], ``bias_w`` [rad/s]; covariance of the error state
 ``[dp_NED (m), dv_n, dtheta_b (rad), db_a, db_g, (dw_n)]``.
+
+Robustness: an IMU gap of ``realign_gap_s`` or more, or a state the numerical guard finds
+non-finite or absurd (speed, height, covariance), drops the EKF and re-aligns in the air
+(logged, counted in :attr:`GiiNav.resets` by reason); a GNSS fix whose stamp was already seen on
+its stream is dropped (:attr:`GiiNav.duplicates`).
 """
 
 from __future__ import annotations
 
+import logging
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +31,10 @@ from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.ekf import FusionStats, InsEkf
 
 Arr = npt.NDArray[np.float64]
+log = logging.getLogger(__name__)
+
+#: reasons of a re-alignment (keys of :attr:`GiiNav.resets`)
+IMU_GAP, GUARD = "imu_gap", "guard"
 
 
 @dataclass(frozen=True)
@@ -85,6 +96,9 @@ class GiiNav:
         self._last_vel: tuple[int, Arr] | None = None
         self._t_ns = 0
         self._airborne_since: int | None = None
+        self.resets: dict[str, int] = {IMU_GAP: 0, GUARD: 0}
+        self.duplicates = 0
+        self._seen: dict[str, deque[int]] = {}
 
     @property
     def aligned(self) -> bool:
@@ -130,7 +144,10 @@ class GiiNav:
 
     # -- sensors ------------------------------------------------------------------------------
     def process_imu(self, t_ns: int, f_b: Arr, omega_b: Arr) -> None:
-        """IMU sample: ``f_b`` (3,) [m/s^2], ``omega_b`` (3,) [rad/s], interval averages."""
+        """IMU sample: ``f_b`` (3,) [m/s^2], ``omega_b`` (3,) [rad/s], interval averages.
+
+        After a gap of ``realign_gap_s`` or more the navigator re-aligns in the air from this
+        sample on; a sample that makes the state non-finite re-aligns and raises ValueError."""
         t_ns = int(t_ns)
         if t_ns <= self._t_ns:
             raise ValueError(f"GiiNav.process_imu: t_ns {t_ns} not after {self._t_ns}")
@@ -140,15 +157,68 @@ class GiiNav:
             row[4:7] = omega_b
         except ValueError as exc:
             raise ValueError(f"GiiNav.process_imu: f_b/omega_b must be 3-vectors ({exc})") from exc
+        if not math.isfinite(row[1:7].sum()):
+            raise ValueError(f"GiiNav.process_imu: non-finite sample at t_ns={t_ns}")
+        gap_s = (t_ns - self._t_ns) * 1e-9
+        if self._t_ns and gap_s >= self.cfg.realign_gap_s:
+            self.realign(t_ns, IMU_GAP, f"IMU gap of {gap_s:.2f} s")
+        self._t_ns = t_ns
         if self.ekf.initialised:
-            self.ekf.predict_row(t_ns, row)
+            try:
+                self.ekf.predict_row(t_ns, row)
+            except ValueError as exc:
+                self.realign(t_ns, GUARD, str(exc))
+                raise
             if self.ekf._since_fold == 0:
                 self._update_airborne(t_ns)
+                self.guard(t_ns)
         else:
-            if not math.isfinite(row[1:7].sum()):
-                raise ValueError(f"GiiNav.process_imu: non-finite sample at t_ns={t_ns}")
             self.aligner.process_imu(t_ns, row[1:4], row[4:7])
-        self._t_ns = t_ns
+            q = self.aligner.ahrs.q
+            if q is not None and not math.isfinite(float(q.sum())):
+                self.realign(t_ns, GUARD, "non-finite alignment attitude")
+
+    def guard(self, t_ns: int) -> bool:
+        """Numerical guard: re-align (and return False) if the EKF state or covariance is
+        non-finite, or the speed or height beyond the configured limits."""
+        if not self.ekf.initialised:
+            return True
+        x, P = self.ekf.x, self.ekf.P
+        why = None
+        if not (math.isfinite(float(x.sum())) and math.isfinite(float(P.sum()))):
+            why = "non-finite state"
+        else:
+            speed = float(np.linalg.norm(x[kern.VEL : kern.VEL + 3]))
+            h = float(x[kern.POS + 2])
+            lo, hi = self.cfg.guard_height_m
+            if speed > self.cfg.guard_max_speed or not lo <= h <= hi:
+                why = f"absurd state (speed {speed:.3g} m/s, height {h:.3g} m)"
+        if why is None:
+            return True
+        self.realign(t_ns, GUARD, why)
+        return False
+
+    def realign(self, t_ns: int, reason: str, detail: str) -> None:
+        """Drop the EKF and the alignment and align again in the air from the next samples
+        (the fusion counters are kept); counted in :attr:`resets` under ``reason``."""
+        self.resets[reason] = self.resets.get(reason, 0) + 1
+        log.warning("GiiNav: %s at t_ns=%d: re-aligning in the air", detail, t_ns)
+        stats = self.ekf.stats
+        self.ekf = InsEkf(self.cfg)
+        self.ekf.stats = stats
+        self.aligner = InAirAligner()
+        self._airborne_since = None
+
+    def _duplicate(self, stream: str, t_ns: int) -> bool:
+        """Whether ``t_ns`` was already seen on ``stream`` (then counted in ``duplicates``)."""
+        seen = self._seen.get(stream)
+        if seen is None:
+            seen = self._seen[stream] = deque(maxlen=self.cfg.dedup_window)
+        if t_ns in seen:
+            self.duplicates += 1
+            return True
+        seen.append(t_ns)
+        return False
 
     def process_imu_batch(self, t_ns: npt.NDArray[np.int64], f_b: Arr, omega_b: Arr) -> None:
         """Many IMU samples at once (offline replay): ``t_ns`` (k,), ``f_b``/``omega_b`` (k, 3).
@@ -165,12 +235,18 @@ class GiiNav:
                     self.process_imu_batch(t[i + 1 :], f_b[i + 1 :], omega_b[i + 1 :])
                     return
             return
+        steps = np.diff(t, prepend=np.int64(self._t_ns))
+        if steps.max() * 1e-9 >= self.cfg.realign_gap_s:  # a gap: sample-wise, re-aligning
+            for i in range(t.size):
+                self.process_imu(int(t[i]), f_b[i], omega_b[i])
+            return
         rows = np.empty((t.size, 7))
         rows[:, 1:4] = f_b
         rows[:, 4:7] = omega_b
         self.ekf.predict_batch(t, rows)
         self._t_ns = int(t[-1])
         self._update_airborne(self._t_ns)
+        self.guard(self._t_ns)
 
     def process_gnss_pos(self, t_ns: int, lla: Arr, sigma_ned: Arr) -> bool:
         """GNSS antenna position [rad, rad, m], 1-sigma NED (3,) [m], stamped at its own time.
@@ -178,6 +254,10 @@ class GiiNav:
         Returns True if fused (or queued for delayed fusion, see :meth:`InsEkf.fuse`)."""
         lla_a = _check_vec("process_gnss_pos lla", lla, 3)
         sig = _check_vec("process_gnss_pos sigma_ned", sigma_ned, 3)
+        if not float(sig.min()) > 0.0:
+            raise ValueError(f"GiiNav.process_gnss_pos: sigma_ned must be > 0, got {sig}")
+        if self._duplicate("gnss_pos", int(t_ns)):
+            return False
         self._last_pos = (int(t_ns), lla_a, sig)
         if not self.ekf.initialised:
             return False
@@ -185,15 +265,20 @@ class GiiNav:
             self.suppressed += 1
             return False
         lever = self._lever
-        return self.ekf.fuse(
+        ok = self.ekf.fuse(
             "gnss_pos", int(t_ns), lambda x, n, dto: mkern.gnss_pos_k(x, n, lla_a, sig, lever, dto)
         )
+        return self.guard(self._t_ns) and ok
 
     def process_gnss_vel(self, t_ns: int, v_n: Arr, sigma: Arr | float) -> bool:
         """GNSS antenna velocity NED [m/s], 1-sigma scalar or (3,) [m/s]. True if fused/queued."""
         v = _check_vec("process_gnss_vel v_n", v_n, 3)
         sig = np.empty(3)
         sig[:] = sigma
+        if not float(sig.min()) > 0.0:
+            raise ValueError(f"GiiNav.process_gnss_vel: sigma must be > 0, got {sig}")
+        if self._duplicate("gnss_vel", int(t_ns)):
+            return False
         self._last_vel = (int(t_ns), v)
         if not self.ekf.initialised:
             if not self.gnss_enabled:
@@ -207,9 +292,10 @@ class GiiNav:
             self.suppressed += 1
             return False
         lever = self._lever
-        return self.ekf.fuse(
+        ok = self.ekf.fuse(
             "gnss_vel", int(t_ns), lambda x, n, dto: mkern.gnss_vel_k(x, n, v, sig, lever)
         )
+        return self.guard(self._t_ns) and ok
 
     def process_airspeed(self, t_ns: int, tas: float) -> bool:
         """Pitot true airspeed along body x [m/s] + synthetic zero sideslip (wind states only).
