@@ -34,7 +34,7 @@ import zenoh
 
 from shared import keys
 from shared.errors import run_guarded
-from shared.limits import SampleLimits, check
+from shared.limits import BAD_ACTUATORS, BAD_SIGMA, OUT_OF_RANGE, SampleLimits, check
 from shared.messages import Message, MessageError, Status
 from shared.stamp_guard import FUTURE, StampGuard
 
@@ -64,6 +64,7 @@ MAX_PAYLOAD_BYTES = 65_536
 STAMPED_KINDS = frozenset({"imu", "gnss_pos", "gnss_vel", "baro", "airspeed", "rpm", "cc"})
 #: reasons a payload is rejected (each a status counter; ``rejected`` is their sum)
 MALFORMED, WRONG_KIND, OVERSIZE = "malformed", "wrong_kind", "oversize"
+REJECT_REASONS = (MALFORMED, WRONG_KIND, OVERSIZE, FUTURE, OUT_OF_RANGE, BAD_SIGMA, BAD_ACTUATORS)
 
 
 def gps_now_ns() -> int:
@@ -105,9 +106,8 @@ class Service:
         self.name = config.name
         self.vehicle = config.vehicle
         self.stop = config.stop
-        self.counters: dict[str, int] = {
-            "received": 0, "rejected": 0, "late": 0, "dropped": 0, OVERSIZE: 0, FUTURE: 0,
-        }  # fmt: skip
+        self.counters: dict[str, int] = {"received": 0, "rejected": 0, "late": 0, "dropped": 0}
+        self.counters.update(dict.fromkeys(REJECT_REASONS, 0))
         #: plausibility limits and the flight-clock guard applied by :meth:`decode`
         self.limits = SampleLimits()
         host = config.get("host_clock_ahead_s")
