@@ -261,7 +261,9 @@ class Service:
     def _log(self, reason: str, where: str, detail: str) -> None:
         n = self.counters["rejected"] + self.counters[OVERSIZE]
         if n <= _LOG_FIRST_REJECTS or n % _LOG_EVERY_REJECT == 0:
-            log.warning("%s: rejected #%d on %s (%s): %s", self.name, n, where, reason, detail)
+            log.warning(
+                "%s: rejected payload #%d on %s (%s): %s", self.name, n, where, reason, detail
+            )
 
     def spin(
         self,
