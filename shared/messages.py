@@ -160,6 +160,11 @@ class NavSolution(Message):
     wind_n: Vec3
     n_state: int
     mode: str
+    #: integrity of the VDM (bits of ``vdm_estimator.core.health.FLAGS``; 0 healthy), whether it
+    #: is coasting (no GNSS accepted recently) and how many health resets it has had
+    health: int = 0
+    coasting: bool = False
+    health_resets: int = 0
 
 
 @dataclass(frozen=True)
@@ -362,6 +367,8 @@ def decode(payload: bytes) -> Message:
     kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         if f.name not in body:
+            if f.default is not dataclasses.MISSING:  # a field added later, with its default
+                continue
             raise MessageError(f"{kind}: missing field {f.name!r}")
         kwargs[f.name] = _convert(cls.KIND, f.name, hints[f.name], body[f.name], cls.FINITE)
     return cls(**kwargs)

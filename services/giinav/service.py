@@ -34,6 +34,8 @@ SUBSCRIBED: dict[str, type[Message]] = {
     keys.AIRSPEED: Airspeed,
 }
 DEFAULT_PUBLISH_EVERY = 2
+#: a fresh hand-over state is encoded every this many IMU samples for the init queryable
+FRESH_INIT_EVERY = 50
 
 
 def giinav_config(platform: str = "tp2", imu: str = "stim318") -> GiiNavConfig:
@@ -87,6 +89,7 @@ class GiiNavService(Service):
             raise ValueError(f"giinav: publish_every must be >= 1, got {self.every}")
         self.n_imu = 0
         self.init_bytes: bytes | None = None
+        self.fresh_init_bytes: bytes | None = None
         for name in ("imu", "gnss_pos", "gnss_vel", "airspeed", "published"):
             self.counters[name] = 0
         self._init_q = session.declare_queryable(self.key(INIT_SUFFIX), self._on_init_query)
@@ -107,6 +110,8 @@ class GiiNavService(Service):
         if imu and gii.aligned and self.n_imu % self.every == 0:
             self.publish(keys.NAV_GIINAV, nav_solution(gii.solution(), self.name))
             self.counters["published"] += 1
+        if imu and self.n_imu % FRESH_INIT_EVERY == 0 and gii.aligned and gii.ready_for_vdm():
+            self.fresh_init_bytes = encode(init_message(gii.initial_state_for_vdm(), self.name))
         if self.init_bytes is None and gii.aligned and gii.ready_for_vdm():
             init = init_message(gii.initial_state_for_vdm(), self.name)
             self.init_bytes = encode(init)
@@ -151,7 +156,8 @@ class GiiNavService(Service):
         return super().status()
 
     def _on_init_query(self, query: zenoh.Query) -> None:
-        data = self.init_bytes
+        # the freshest hand-over state (a restarted or health-reset VDM starts from the present)
+        data = self.fresh_init_bytes or self.init_bytes
         if data is not None:
             query.reply(self.key(INIT_SUFFIX), data)
 

@@ -30,7 +30,7 @@ def with_gnss_wait(cfg: PlatformConfig, wait_s: float | None) -> PlatformConfig:
     return dataclasses.replace(cfg, sensors=sensors)
 
 
-def nav_solution(ekf: EKF, t_ns: int, source: str) -> NavSolution:
+def nav_solution(ekf: EKF, t_ns: int, source: str, health: int = 0, resets: int = 0) -> NavSolution:
     """The filter state of ``ekf`` stamped ``t_ns`` as a :class:`NavSolution` (1-sigma of the
     error-state blocks pos [m NED], vel [m/s], att [rad])."""
     pl = ekf.platform
@@ -43,6 +43,7 @@ def nav_solution(ekf: EKF, t_ns: int, source: str) -> NavSolution:
         sigma_pos_ned=_v(sd[lay.sdx("pos")]), sigma_vel_n=_v(sd[lay.sdx("vel")]),
         sigma_att=_v(sd[lay.sdx("att")]), wind_n=_v(wind), n_state=int(x.shape[0]),
         mode="reduced" if getattr(pl, "reduced", False) else "full",
+        health=int(health), coasting=bool(ekf.coasting), health_resets=int(resets),
     )  # fmt: skip
 
 

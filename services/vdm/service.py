@@ -52,8 +52,9 @@ from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.health import flag_names
 from vdm_estimator.core.manager import ResourceManager
-from vdm_estimator.core.vdm import build_vdm, reduce_now
+from vdm_estimator.core.vdm import build_vdm, reduce_now, reset_vdm
 from vdm_estimator.navigate import STREAMS
 
 log = logging.getLogger(__name__)
@@ -83,6 +84,7 @@ class VdmService(Service):
         self.reduce_after: float | None = None if ra is None else float(ra)
         self.replay_topic = bool(config.get("replay_topic", True))
         self.rm: ResourceManager | None = None
+        self.retired: ResourceManager | None = None  # the filter a health reset replaced
         self.init: VdmInit | None = None
         self.pending: deque[Item] = deque(maxlen=PENDING_MAX)
         self.now_ns = 0
@@ -91,7 +93,7 @@ class VdmService(Service):
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
-                     "recovered"):  # fmt: skip
+                     "recovered", "health_resets"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -139,8 +141,13 @@ class VdmService(Service):
         if ho.u0 is None:
             return  # the offline runner also waits for the first command
         t = time.perf_counter()
-        rm = build_vdm(self.cfg, initial_state(self.init), ho.u0, ho.omega_b, ho.tas, None,
-                       self.reduce_after)  # fmt: skip
+        nav = initial_state(self.init)
+        if self.retired is not None:  # health reset: carry the wind over (core.vdm.reset_vdm)
+            rm = reset_vdm(self.retired, self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None,
+                           self.reduce_after)  # fmt: skip
+            self.retired = None
+        else:
+            rm = build_vdm(self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None, self.reduce_after)
         rm.on_epoch = self._on_epoch
         self.rm = rm
         self.pred = Predictor(rm) if self.latency == "predict" else None
@@ -198,9 +205,25 @@ class VdmService(Service):
         self.held = late
         if rm.step(self.now_ns) and late:
             self.push_held()
+        if self._health_reset(rm):
+            return
         if self.pred is not None:
             newest = (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
             self.pred.run(newest, self._on_predicted)
+
+    def _health_reset(self, rm: ResourceManager) -> bool:
+        """The integrity monitor asks for a reset (``core/health.py``): drop the filter and
+        build a new one from a fresh GiiNav hand-over (queried at once), as at the start."""
+        hs = rm.health_status
+        if hs is None or not hs.reset_requested:
+            return False
+        self.counters["health_resets"] += 1
+        log.warning("VDM unhealthy (%s) at t_ns=%d: reset from a fresh GiiNav hand-over",
+                    ", ".join(flag_names(hs.flags)), rm.t_ns)  # fmt: skip
+        self.retired, self.rm, self.init, self.pred = rm, None, None, None
+        self.held = []
+        self._next_query = 0.0
+        return True
 
     def push_held(self) -> None:
         """Push the held (late) GNSS samples and back-propagate them now."""
@@ -215,7 +238,10 @@ class VdmService(Service):
     def _on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         """The filter completed epoch ``k``: on ``nav/vdm`` if no prediction of it went out
         there, else (and for back-propagated epochs) on ``nav/vdm/replay``."""
-        sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name)
+        hs = rm.health_status
+        flags = 0 if hs is None else hs.flags
+        sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name, flags,
+                           self.counters["health_resets"])  # fmt: skip
         if not replay:
             self.counters["epochs"] += 1
         if replay or k <= self.published_k:
@@ -233,7 +259,11 @@ class VdmService(Service):
             return
         rm = self.rm
         assert rm is not None
-        self.publish(keys.NAV_VDM, nav_solution(ekf, rm.t0_ns + k * rm.period_ns, self.name))
+        hs = rm.health_status
+        flags = 0 if hs is None else hs.flags
+        sol = nav_solution(ekf, rm.t0_ns + k * rm.period_ns, self.name, flags,
+                           self.counters["health_resets"])  # fmt: skip
+        self.publish(keys.NAV_VDM, sol)
         self.published_k = k
         self.counters["published"] += 1
         self.counters["predicted"] += 1
