@@ -8,9 +8,14 @@ PX4 EKF2 / ArduPilot EKF3 practice, applied to the VDM: every epoch the monitor 
   a-priori value;
 - **innovation statistics**: an exponential moving average (time constant ``window_s``) of the
   IMU's normalised innovation squared per degree of freedom and of its gate-rejection fraction;
+  the same for each complementary sensor (pitot, baro, RPM), whose flag is advisory (a faulty
+  aiding sensor is reported in the solution, it does not reset the filter);
 - **position bound**: the distance from the last accepted GNSS fix must stay below
   ``bound_m + bound_speed * (t - t_fix)`` (10 km + 50 m/s x the time without fixes);
-- **numerical health**: the EKF's non-finite guard fired.
+- **numerical health**: the EKF's non-finite guard fired;
+- **run-away** (every epoch, cheap): airspeed or body rate beyond ``RUNAWAY_FACTOR`` times its
+  limit, i.e. the dynamics are diverging; a reset is requested at once, and the resource
+  manager stops at that epoch without publishing it, so a diverging state never goes out.
 
 Each failed check sets a bit of :attr:`HealthStatus.flags` (:data:`FLAGS`). The filter is
 *unhealthy* while any bit is set; a **reset** is requested once it has been unhealthy for
@@ -34,9 +39,8 @@ from shared.rotations import quat_to_dcm
 from vdm_estimator.core.model import Arr
 
 #: flag bits of :attr:`HealthStatus.flags`
-AIRSPEED, AIR_ANGLES, BODY_RATE, COEFFICIENTS, IMU_INNOVATION, POSITION_BOUND, NUMERIC = (
-    1 << i for i in range(7)
-)
+(AIRSPEED, AIR_ANGLES, BODY_RATE, COEFFICIENTS, IMU_INNOVATION, POSITION_BOUND, NUMERIC,
+ RUNAWAY, AIDING_INNOVATION) = (1 << i for i in range(9))  # fmt: skip
 FLAGS = {
     "airspeed": AIRSPEED,
     "air_angles": AIR_ANGLES,
@@ -45,9 +49,18 @@ FLAGS = {
     "imu_innovation": IMU_INNOVATION,
     "position_bound": POSITION_BOUND,
     "numeric": NUMERIC,
+    "runaway": RUNAWAY,
+    "aiding_innovation": AIDING_INNOVATION,
 }
+#: flags that count toward a reset (a faulty aiding sensor is reported, not reset for)
+RESET_FLAGS = sum(FLAGS.values()) & ~AIDING_INNOVATION
+#: complementary sensors whose innovations are watched (GNSS innovations after an outage are
+#: expected to be large: the recovery policy handles those)
+AIDING = ("airspeed", "baro", "rpm")
 #: flags that request a reset at once (the solution is already unusable)
-IMMEDIATE = POSITION_BOUND | NUMERIC
+IMMEDIATE = POSITION_BOUND | NUMERIC | RUNAWAY
+#: a run-away: airspeed or body rate beyond this multiple of its limit (checked every epoch)
+RUNAWAY_FACTOR = 2.0
 
 
 def flag_names(flags: int) -> list[str]:
@@ -65,8 +78,8 @@ class HealthLimits:
     beta_max: float = 0.5
     rate_max: float = 6.0
     coef_sigmas: float = 10.0
-    imu_nis_max: float = 25.0  # windowed mean NIS per degree of freedom
-    imu_reject_max: float = 0.5  # windowed gate-rejection fraction
+    imu_nis_max: float = 25.0  # windowed mean NIS per degree of freedom (IMU and aiding)
+    imu_reject_max: float = 0.5  # windowed gate-rejection fraction (IMU and aiding)
     window_s: float = 2.0
     bound_m: float = 10_000.0
     bound_speed: float = 50.0
@@ -96,6 +109,8 @@ class HealthMonitor:
         self._imu_nis = 0.0
         self._imu_rej = 0.0
         self._t_imu: int | None = None
+        #: per aiding sensor: (EMA of NIS per dof, EMA of the rejection fraction, last stamp)
+        self._aid: dict[str, tuple[float, float, int]] = {}
         self._fix: tuple[int, float, float] | None = None  # t_ns, lat, lon of the last fix
         self._n_epoch = 0
         self._plaus = 0
@@ -120,15 +135,21 @@ class HealthMonitor:
 
     # ------------------------------------------------------------------ inputs
     def on_update(self, sensor: str, t_ns: int, accepted: bool, nis: float, dim: int) -> None:
-        """One update of ``sensor`` at ``t_ns``: feeds the IMU innovation statistics."""
-        if sensor != "imu":
-            return
-        dt = 0.01 if self._t_imu is None else max((t_ns - self._t_imu) * 1e-9, 0.0)
-        self._t_imu = t_ns
-        a = min(1.0, dt / self.limits.window_s)
-        v = nis / dim if math.isfinite(nis) else 1e6
-        self._imu_nis += a * (min(v, 1e6) - self._imu_nis)
-        self._imu_rej += a * (float(not accepted) - self._imu_rej)
+        """One update of ``sensor`` at ``t_ns``: feeds the innovation statistics."""
+        v = min(nis / dim, 1e6) if math.isfinite(nis) else 1e6
+        if sensor == "imu":
+            a = self._weight(self._t_imu, t_ns)
+            self._t_imu = t_ns
+            self._imu_nis += a * (v - self._imu_nis)
+            self._imu_rej += a * (float(not accepted) - self._imu_rej)
+        elif sensor in AIDING:
+            m, r, t = self._aid.get(sensor, (0.0, 0.0, -1))
+            a = self._weight(None if t < 0 else t, t_ns)
+            self._aid[sensor] = (m + a * (v - m), r + a * (float(not accepted) - r), t_ns)
+
+    def _weight(self, t_prev: int | None, t_ns: int) -> float:
+        dt = 0.01 if t_prev is None else max((t_ns - t_prev) * 1e-9, 0.0)
+        return min(1.0, dt / self.limits.window_s)
 
     def on_fix(self, t_ns: int, lla: Arr) -> None:
         """An accepted GNSS position fix (antenna ``lla``)."""
@@ -142,15 +163,18 @@ class HealthMonitor:
         if guard_fired or not np.isfinite(x).all():
             flags |= NUMERIC
         else:
-            flags |= self._bound(t_ns, x)
+            flags |= self._bound(t_ns, x) | self._runaway(x)
             self._n_epoch += 1
             if self._n_epoch % lim.every == 0:
                 self._plaus = self._plausibility(x)
             flags |= self._plaus
         if self._imu_nis > lim.imu_nis_max or self._imu_rej > lim.imu_reject_max:
             flags |= IMU_INNOVATION
+        for m, r, _ in self._aid.values():
+            if m > lim.imu_nis_max or r > lim.imu_reject_max:
+                flags |= AIDING_INNOVATION
         st.flags = flags
-        if flags == 0:
+        if flags & RESET_FLAGS == 0:
             st.unhealthy_since_ns = None
             st.reset_requested = False
             return st
@@ -170,6 +194,17 @@ class HealthMonitor:
         d = math.hypot((float(p[0]) - lat) * (m + h), (float(p[1]) - lon) * (n + h) * math.cos(lat))
         lim = self.limits.bound_m + self.limits.bound_speed * max(0.0, (t_ns - t_f) * 1e-9)
         return POSITION_BOUND if d > lim else 0
+
+    def _runaway(self, x: Arr) -> int:
+        lim = self.limits
+        v = x[self._vel] - x[self._wind]
+        V2 = float(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        w = x[self._om]
+        W2 = float(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        v_max = RUNAWAY_FACTOR * lim.airspeed_max
+        w_max = RUNAWAY_FACTOR * lim.rate_max
+        big = math.sqrt(V2) > v_max or math.sqrt(W2) > w_max
+        return RUNAWAY if big else 0
 
     def _plausibility(self, x: Arr) -> int:
         lim = self.limits
@@ -198,10 +233,12 @@ class HealthMonitor:
         """The monitor's state (saved with each saved state by the resource manager)."""
         st = self.status
         return (self._imu_nis, self._imu_rej, self._t_imu, self._fix, self._n_epoch,
-                self._plaus, st.flags, st.unhealthy_since_ns, st.reset_requested)  # fmt: skip
+                self._plaus, st.flags, st.unhealthy_since_ns, st.reset_requested,
+                tuple(self._aid.items()))  # fmt: skip
 
     def restore(self, snap: tuple[object, ...]) -> None:
         """Restore what :meth:`snapshot` returned."""
         (self._imu_nis, self._imu_rej, self._t_imu, self._fix, self._n_epoch, self._plaus,
-         flags, since, reset) = snap  # type: ignore[assignment]  # fmt: skip
+         flags, since, reset, aid) = snap  # type: ignore[assignment]  # fmt: skip
+        self._aid = dict(aid)  # type: ignore[call-overload]
         self.status = HealthStatus(flags, since, reset)  # type: ignore[arg-type]

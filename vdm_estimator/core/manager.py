@@ -183,6 +183,11 @@ class ResourceManager:
         return (t_ns - self.t0_ns + self._half) // self.period_ns
 
     @property
+    def reset_requested(self) -> bool:
+        """The integrity monitor asks the owner to reset the filter (``core/health.py``)."""
+        return self.health is not None and self.health.status.reset_requested
+
+    @property
     def health_status(self) -> HealthStatus | None:
         """Health after the latest epoch (None without a monitor)."""
         return None if self.health is None else self.health.status
@@ -266,6 +271,8 @@ class ResourceManager:
                     break
                 self._epoch(j, replay=False)
                 n += 1
+                if self.reset_requested:
+                    break  # the owner resets the filter (core/health.py) before going on
                 if self._switch is not None and self.t_ns >= self._switch[0]:
                     factory = self._switch[1]
                     self._switch = None
@@ -301,8 +308,8 @@ class ResourceManager:
         self.history.save(j, ekf.x, ekf.P, self._aux_snapshot())
         self._fuse(j)
         self._check_health()
-        if self.on_epoch is not None:
-            self.on_epoch(j, self, replay)
+        if self.on_epoch is not None and not self.reset_requested:
+            self.on_epoch(j, self, replay)  # an epoch that asks for a reset is not published
 
     def _check_health(self) -> None:
         if self.health is None:
@@ -380,10 +387,12 @@ class ResourceManager:
         self.k = e
         self._fuse(e)
         self._check_health()
-        if self.on_epoch is not None:
+        if self.on_epoch is not None and not self.reset_requested:
             self.on_epoch(e, self, True)
         self.n_rollbacks += 1
         for j in range(e + 1, k_now + 1):
+            if self.reset_requested:
+                break
             self._epoch(j, replay=True)
             self.n_replayed_epochs += 1
 

@@ -169,8 +169,11 @@ class GiiNav:
             except ValueError as exc:
                 self.realign(t_ns, GUARD, str(exc))
                 raise
+            # the airborne rule on every sample: at telemetry rates (10-Hz IMU, 5-Hz GNSS) the
+            # GNSS updates fold the covariance before fold_every IMU samples accumulate, so a
+            # check tied to the fold never ran and the VDM never started
+            self._update_airborne(t_ns)
             if self.ekf._since_fold == 0:
-                self._update_airborne(t_ns)
                 self.guard(t_ns)
         else:
             self.aligner.process_imu(t_ns, row[1:4], row[4:7])
