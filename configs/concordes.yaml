@@ -75,8 +75,6 @@ sensors:
     period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
     wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
-    bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
-    bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
   gnss_pos:
     sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
     period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}

@@ -96,8 +96,6 @@ sensors:
     period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
     wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
-    bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
-    bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
   gnss_pos:
     sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
     period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
@@ -145,7 +143,7 @@ filter:
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}
     vertical_sigma: {value: 1.0, unit: m/s, min: 0, max: 20, description: "vertical gust 1-sigma (Gauss-Markov about zero)", source: "between Dryden light (0.7) and moderate (1.4)"}
     vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V = 50 m / 25 m/s"}
-    mean_tau_s: {value: 60.0, unit: s, min: 0.1, max: 10000, description: "averaging time of the tracked mean horizontal wind", source: "tuned"}
+    mean_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "random walk of the mean horizontal wind state", source: "the loader's default, in force before: this file named a key 'mean_tau_s' that nothing read"}
     coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "tuned: = the gust drive sqrt(2 sigma^2/tau) = 0.4, i.e. the gusts stay free while coasting (rtf15 458 -> 352 m, off13 70 -> 66 m; docs/estimator.md round 3)"}
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
   recovery:

@@ -1,15 +1,21 @@
 """Platform configuration: YAML validated into typed, frozen objects at start-up.
 
 Every leaf entry of a platform YAML is a mapping ``{value, unit, description, source}`` with
-optional ``min``/``max`` bounds (coefficients also carry ``sigma``). :func:`load_platform_config`
-checks presence, type and bounds of every key it needs and raises :class:`ConfigError` naming the
-file and the dotted key path on the first problem. Units are SI (see ``docs/conventions.md``).
+optional ``min``/``max`` bounds (coefficients also carry ``sigma`` and ``sign``).
+:func:`load_platform_config` is the one loader of the whole file: it checks presence, type,
+unit and bounds of every key, rejects keys it does not know (:mod:`vdm_estimator.config_reader`)
+and raises :class:`ConfigError` naming the file and the dotted key path on the first problem.
+Units are SI (see ``docs/conventions.md``). The optional estimator tuning below ``filter`` is
+read into ``PlatformConfig.tuning`` (:mod:`vdm_estimator.tuning`).
+
+``platform.kind`` chooses the generated VDM model (:data:`KIND_MODELS`); ``platform.name`` is
+free. Whether the file's actuators and coefficients match that model is checked by
+:func:`vdm_estimator.config_model.check_model` (``vdmnav config-check``, ``navigate``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,12 +25,22 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from vdm_estimator.config_reader import ConfigError, Reader
+from vdm_estimator.tuning import Tuning, parse_tuning
+
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
-PLATFORM_KINDS = ("conventional", "delta")
-
-
-class ConfigError(ValueError):
-    """A configuration file that is missing a key, has a mistyped or out-of-range value."""
+SCHEMA = 1
+#: airframe kinds and the generated VDM model each one uses (``vdm_estimator/generated``):
+#: any ``platform.name`` works, the code belongs to the kind (``docs/new-platform.md``)
+KIND_MODELS: dict[str, str] = {"conventional": "tp2", "delta": "concordes"}
+PLATFORM_KINDS = tuple(KIND_MODELS)
+#: the model names accepted as ``platform.kind`` spellings, and the kinds of the shipped configs
+KIND_ALIASES: dict[str, str] = {m: k for k, m in KIND_MODELS.items()}
+#: unit of an actuator's state by actuator name (others: surface deflections, rad)
+ACTUATOR_UNITS: dict[str, str] = {"n": "rev/s"}
+#: units a non-dimensional coefficient may be written in, and its extra leaf fields
+COEFFICIENT_UNITS = ("-", "1/rad", "1/rad^2")
+COEFFICIENT_META = frozenset({"sigma", "sign"})
 
 
 @dataclass(frozen=True)
@@ -109,7 +125,17 @@ class PlatformConfig:
     r_bP: tuple[float, float, float]
     sensors: Mapping[str, SensorConfig]
     filter: FilterConfig
+    #: optional estimator tuning (``filter.wind_model``, ``recovery``, ``health``, ...)
+    tuning: Tuning = field(default_factory=Tuning)
+    #: ``config`` (the file's ``coefficients`` section) or ``generic`` (the kind's priors,
+    #: :func:`generic_coefficients`, for a config written without the section)
+    coefficients_source: str = "config"
     extra: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def model(self) -> str:
+        """Name of the generated VDM model of this platform's kind (``tp2``, ``concordes``)."""
+        return KIND_MODELS[self.kind]
 
     @property
     def coefficient_names(self) -> tuple[str, ...]:
@@ -177,94 +203,12 @@ class PlatformConfig:
         return dataclasses.replace(self, coefficients=new)
 
 
-class _Reader:
-    """Reads typed leaves from a parsed YAML tree, naming file and key on error."""
-
-    def __init__(self, path: str, root: Any) -> None:
-        self.path = path
-        self.root = root
-
-    def err(self, key: str, what: str) -> ConfigError:
-        return ConfigError(f"{self.path}: {key}: {what}")
-
-    def node(self, key: str) -> Any:
-        cur = self.root
-        for part in key.split("."):
-            if not isinstance(cur, dict) or part not in cur:
-                raise self.err(key, "missing key")
-            cur = cur[part]
-        return cur
-
-    def has(self, key: str) -> bool:
-        try:
-            self.node(key)
-        except ConfigError:
-            return False
-        return True
-
-    def leaf(self, key: str) -> tuple[Any, dict[str, Any]]:
-        n = self.node(key)
-        if not isinstance(n, dict) or "value" not in n:
-            raise self.err(key, "expected a mapping with 'value', 'unit', 'description'")
-        for meta in ("unit", "description"):
-            if meta not in n:
-                raise self.err(key, f"missing '{meta}'")
-        return n["value"], n
-
-    def _bounded(self, key: str, x: float, n: dict[str, Any]) -> float:
-        if not math.isfinite(x):
-            raise self.err(key, f"non-finite value {x}")
-        lo, hi = n.get("min"), n.get("max")
-        if lo is not None and x < float(lo):
-            raise self.err(key, f"value {x} below minimum {lo}")
-        if hi is not None and x > float(hi):
-            raise self.err(key, f"value {x} above maximum {hi}")
-        return x
-
-    def number(self, key: str) -> float:
-        v, n = self.leaf(key)
-        if isinstance(v, bool) or not isinstance(v, int | float):
-            raise self.err(key, f"expected a number, got {type(v).__name__} {v!r}")
-        return self._bounded(key, float(v), n)
-
-    def integer(self, key: str) -> int:
-        v, n = self.leaf(key)
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise self.err(key, f"expected an integer, got {v!r}")
-        return int(self._bounded(key, float(v), n))
-
-    def boolean(self, key: str) -> bool:
-        v, _ = self.leaf(key)
-        if not isinstance(v, bool):
-            raise self.err(key, f"expected true/false, got {v!r}")
-        return v
-
-    def vector(self, key: str, size: int | None = 3) -> tuple[float, ...]:
-        v, n = self.leaf(key)
-        if not isinstance(v, list) or (size is not None and len(v) != size):
-            raise self.err(key, f"expected a list of {size} numbers, got {v!r}")
-        out = []
-        for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, int | float):
-                raise self.err(f"{key}[{i}]", f"expected a number, got {x!r}")
-            out.append(self._bounded(f"{key}[{i}]", float(x), n))
-        return tuple(out)
-
-    def string(self, key: str, choices: tuple[str, ...] | None = None) -> str:
-        v = self.node(key)
-        if not isinstance(v, str):
-            raise self.err(key, f"expected a string, got {v!r}")
-        if choices and v not in choices:
-            raise self.err(key, f"must be one of {choices}, got {v!r}")
-        return v
-
-
-def _vec3(r: _Reader, key: str) -> tuple[float, float, float]:
-    v = r.vector(key, 3)
+def _vec3(r: Reader, key: str) -> tuple[float, float, float]:
+    v = r.numbers(key, "m", 3)
     return (v[0], v[1], v[2])
 
 
-def _actuators(r: _Reader) -> tuple[ActuatorConfig, ...]:
+def _actuators(r: Reader) -> tuple[ActuatorConfig, ...]:
     items = r.node("actuators")
     if not isinstance(items, list) or not items:
         raise r.err("actuators", "expected a non-empty list")
@@ -272,32 +216,31 @@ def _actuators(r: _Reader) -> tuple[ActuatorConfig, ...]:
     for i, item in enumerate(items):
         if not isinstance(item, dict):
             raise r.err(f"actuators[{i}]", "expected a mapping")
-        sub = _Reader(r.path, item)
-        try:
-            out.append(
-                ActuatorConfig(
-                    name=sub.string("name"),
-                    command=sub.string("command"),
-                    tau=sub.number("tau"),
-                    gain=sub.number("gain"),
-                    offset=sub.number("offset"),
-                    sigma=sub.number("sigma"),
-                )
+        sub = r.sub(f"actuators[{i}]", item)
+        name = sub.string("name")
+        unit = ACTUATOR_UNITS.get(name, "rad")  # a surface deflection unless a propeller
+        out.append(
+            ActuatorConfig(
+                name=name,
+                command=sub.string("command"),
+                tau=sub.number("tau", "s"),
+                gain=sub.number("gain", unit),
+                offset=sub.number("offset", unit),
+                sigma=sub.number("sigma", f"{unit}/sqrt(s)"),
             )
-        except ConfigError as exc:
-            msg = str(exc).replace(f"{r.path}: ", f"{r.path}: actuators[{i}].", 1)
-            raise ConfigError(msg) from None
+        )
     return tuple(out)
 
 
-def _coefficients(r: _Reader) -> tuple[CoefficientPrior, ...]:
+def _coefficients(r: Reader) -> tuple[CoefficientPrior, ...]:
     table = r.node("coefficients")
     if not isinstance(table, dict) or not table:
         raise r.err("coefficients", "expected a non-empty mapping")
     out = []
     for name in table:
         key = f"coefficients.{name}"
-        value = r.number(key)
+        r.extra_meta[key] = COEFFICIENT_META
+        value = r.number(key, COEFFICIENT_UNITS)
         sigma = r.node(key).get("sigma")
         if isinstance(sigma, bool) or not isinstance(sigma, int | float) or not sigma >= 0:
             raise r.err(key, f"'sigma' must be a non-negative number, got {sigma!r}")
@@ -310,62 +253,68 @@ def _coefficients(r: _Reader) -> tuple[CoefficientPrior, ...]:
     return tuple(out)
 
 
-_SENSOR_NOISE_KEYS = {
-    "imu": ("sigma_f", "sigma_w"),
-    "gnss_pos": ("sigma_ned",),
-    "gnss_vel": ("sigma_n",),
-    "baro": ("sigma_m",),
-    "airspeed": ("sigma_mps",),
-    "rpm": ("sigma_rpm",),
+def generic_coefficients(kind: str) -> tuple[CoefficientPrior, ...]:
+    """The generic a-priori coefficients of platform ``kind``: the ``coefficients`` section of
+    the shipped reference configuration of that kind (``configs/tp2.yaml`` for
+    ``conventional``, ``configs/concordes.yaml`` for ``delta``: published small-UAV sets with
+    50-100 % sigmas). A config without a ``coefficients`` section uses them."""
+    path = CONFIG_DIR / f"{KIND_MODELS[kind]}.yaml"
+    data = yaml.safe_load(path.read_text())
+    return _coefficients(Reader(str(path), data))
+
+
+#: noise keys of each sensor section and their units
+SENSOR_NOISE: dict[str, dict[str, str]] = {
+    "imu": {"sigma_f": "m/s^2", "sigma_w": "rad/s"},
+    "gnss_pos": {"sigma_ned": "m"},
+    "gnss_vel": {"sigma_n": "m/s"},
+    "baro": {"sigma_m": "m"},
+    "airspeed": {"sigma_mps": "m/s"},
+    "rpm": {"sigma_rpm": "rev/min"},
 }
 
 
-def _sensors(r: _Reader) -> dict[str, SensorConfig]:
+def _sensors(r: Reader) -> dict[str, SensorConfig]:
     out = {}
-    for name, noise_keys in _SENSOR_NOISE_KEYS.items():
+    for name, noise_keys in SENSOR_NOISE.items():
         base = f"sensors.{name}"
         enabled = r.boolean(f"{base}.enabled") if r.has(f"{base}.enabled") else True
-        noise: dict[str, tuple[float, ...]] = {}
-        for nk in noise_keys:
-            v, _ = r.leaf(f"{base}.{nk}")
-            noise[nk] = (
-                r.vector(f"{base}.{nk}", None)
-                if isinstance(v, list)
-                else (r.number(f"{base}.{nk}"),)
-            )
+        noise = {nk: r.numbers(f"{base}.{nk}", unit, None) for nk, unit in noise_keys.items()}
         out[name] = SensorConfig(
             name=name,
             enabled=enabled,
-            period_s=r.number(f"{base}.period_s"),
-            wait_s=r.number(f"{base}.wait_s"),
-            gate=r.number(f"{base}.gate"),
+            period_s=r.number(f"{base}.period_s", "s"),
+            wait_s=r.number(f"{base}.wait_s", "s"),
+            gate=r.number(f"{base}.gate", "-"),
             noise=noise,
         )
     return out
 
 
-def _filter(r: _Reader) -> FilterConfig:
+def _filter(r: Reader) -> FilterConfig:
     pn = "filter.process_noise"
     return FilterConfig(
-        period_s=r.number("filter.period_s"),
-        reduce_after_s=r.number("filter.reduce_after_s"),
-        retention_s=r.number("filter.retention_s"),
-        buffer_capacity=r.integer("filter.buffer_capacity"),
+        period_s=r.number("filter.period_s", "s"),
+        reduce_after_s=r.number("filter.reduce_after_s", "s"),
+        retention_s=r.number("filter.retention_s", "s"),
+        buffer_capacity=r.integer("filter.buffer_capacity", "samples"),
         process_noise=ProcessNoise(
-            force=r.number(f"{pn}.force"),
-            moment=r.number(f"{pn}.moment"),
-            wind=r.number(f"{pn}.wind"),
-            coef_rel=r.number(f"{pn}.coef_rel"),
-            bias_f=r.number(f"{pn}.bias_f"),
-            bias_w=r.number(f"{pn}.bias_w"),
+            force=r.number(f"{pn}.force", "m/s^2/sqrt(Hz)"),
+            moment=r.number(f"{pn}.moment", "rad/s^2/sqrt(Hz)"),
+            wind=r.number(f"{pn}.wind", "m/s/sqrt(s)"),
+            coef_rel=r.number(f"{pn}.coef_rel", "1/sqrt(s)"),
+            bias_f=r.number(f"{pn}.bias_f", "m/s^2/sqrt(s)"),
+            bias_w=r.number(f"{pn}.bias_w", "rad/s/sqrt(s)"),
         ),
-        init_wind_sigma=r.number("filter.init.wind_sigma"),
-        init_omega_sigma=r.number("filter.init.omega_sigma"),
+        init_wind_sigma=r.number("filter.init.wind_sigma", "m/s"),
+        init_omega_sigma=r.number("filter.init.omega_sigma", "rad/s"),
     )
 
 
-def _inertia(r: _Reader) -> tuple[tuple[float, float, float], ...]:
-    g = {k: r.number(f"airframe.{k}") for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
+def _inertia(r: Reader) -> tuple[tuple[float, float, float], ...]:
+    g = {
+        k: r.number(f"airframe.{k}", "kg m^2") for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
+    }
     tensor = (
         (g["Ixx"], -g["Ixy"], -g["Ixz"]),
         (-g["Ixy"], g["Iyy"], -g["Iyz"]),
@@ -376,30 +325,55 @@ def _inertia(r: _Reader) -> tuple[tuple[float, float, float], ...]:
     return tensor
 
 
+def _kind(r: Reader, name: str) -> str:
+    """``platform.kind`` (``conventional``/``delta``, or the model names ``tp2``/``concordes``
+    for them); absent: the kind of the shipped config of that name (``tp2``, ``concordes``)."""
+    if not r.has("platform.kind"):
+        if name in KIND_ALIASES:
+            return KIND_ALIASES[name]
+        raise r.err(
+            "platform.kind",
+            f"missing key: the kind of airframe model, one of {', '.join(PLATFORM_KINDS)} "
+            f"(or {', '.join(KIND_ALIASES)})",
+        )
+    kind = r.string("platform.kind", PLATFORM_KINDS + tuple(KIND_ALIASES))
+    return KIND_ALIASES.get(kind, kind)
+
+
 def parse_platform_config(data: Any, path: str = "<memory>") -> PlatformConfig:
-    """Validate a parsed YAML tree into a :class:`PlatformConfig`."""
+    """Validate a parsed YAML tree into a :class:`PlatformConfig`: every key is read with its
+    unit, a key the loader does not know is an error (:meth:`Reader.check_unknown`)."""
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: top level must be a mapping")
-    r = _Reader(path, data)
-    return PlatformConfig(
+    r = Reader(path, data)
+    if r.has("schema") and r.node("schema") != SCHEMA:
+        raise r.err("schema", f"this loader reads schema {SCHEMA}, got {data['schema']!r}")
+    name = r.string("platform.name")
+    kind = _kind(r, name)
+    has_coef = r.has("coefficients")
+    cfg = PlatformConfig(
         path=path,
-        name=r.string("platform.name"),
-        kind=r.string("platform.kind", PLATFORM_KINDS),
-        mass=r.number("airframe.mass"),
+        name=name,
+        kind=kind,
+        mass=r.number("airframe.mass", "kg"),
         inertia=_inertia(r),
-        S=r.number("airframe.S"),
-        b=r.number("airframe.b"),
-        c=r.number("airframe.c"),
-        D=r.number("airframe.D"),
-        rho=r.number("atmosphere.rho"),
+        S=r.number("airframe.S", "m^2"),
+        b=r.number("airframe.b", "m"),
+        c=r.number("airframe.c", "m"),
+        D=r.number("airframe.D", "m"),
+        rho=r.number("atmosphere.rho", "kg/m^3"),
         actuators=_actuators(r),
-        coefficients=_coefficients(r),
+        coefficients=_coefficients(r) if has_coef else generic_coefficients(kind),
         r_bI=_vec3(r, "lever_arms.r_bI"),
         r_bG=_vec3(r, "lever_arms.r_bG"),
         r_bP=_vec3(r, "lever_arms.r_bP"),
         sensors=_sensors(r),
         filter=_filter(r),
+        tuning=parse_tuning(r),
+        coefficients_source="config" if has_coef else "generic",
     )
+    r.check_unknown()
+    return cfg
 
 
 def resolve_config_path(name_or_path: str | Path) -> Path:
