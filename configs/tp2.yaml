@@ -92,6 +92,8 @@ sensors:
     period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
     wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
+    accel_full_scale: {value: 98.0665, unit: m/s^2, min: 1, max: 10000, description: "accelerometer measuring range per axis: a larger sample is rejected at decode (shared/limits.py)", source: "STIM318 10 g version"}
+    gyro_full_scale: {value: 6.9813, unit: rad/s, min: 0.1, max: 100, description: "gyro measuring range per axis: a larger sample is rejected at decode", source: "STIM318 400 deg/s"}
   gnss_pos:
     sigma_ned: {value: [1.5, 1.5, 3.0], unit: m, description: "position noise when the receiver gives none", source: "PARAMETERS.md single point"}
     period_s: {value: 0.2, unit: s, min: 0.01, max: 10, description: "expected period", source: "5 Hz"}
@@ -103,8 +105,10 @@ sensors:
     wait_s: {value: 0.35, unit: s, min: 0, max: 5, description: "waiting time for late data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
   baro:
-    enabled: {value: false, unit: "-", description: "fuse barometric height", source: "off by default (paper: IMU+GNSS)"}
+    enabled: {value: true, unit: "-", description: "fuse barometric height whenever the flight log has one (a baro offset state is estimated)", source: "issue: the baro is fused whenever the log has one"}
     sigma_m: {value: 1.0, unit: m, min: 0, max: 100, description: "barometric height noise", source: "chosen"}
+    bias_sigma_m: {value: 10.0, unit: m, min: 0, max: 1000, description: "initial 1-sigma of the baro offset state (baro = h + offset)", source: "chosen: a pressure altimeter set to an unknown QNH"}
+    bias_random_walk: {value: 0.05, unit: m/sqrt(s), min: 0, max: 10, description: "random walk of the baro offset", source: "chosen: ~1.5 m drift over 10 min"}
     period_s: {value: 0.05, unit: s, min: 0.001, max: 10, description: "expected period", source: "20 Hz"}
     wait_s: {value: 0.1, unit: s, min: 0, max: 5, description: "waiting time", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}

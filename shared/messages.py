@@ -160,6 +160,11 @@ class NavSolution(Message):
     wind_n: Vec3
     n_state: int
     mode: str
+    #: integrity of the VDM (bits of ``vdm_estimator.core.health.FLAGS``; 0 healthy), whether it
+    #: is coasting (no GNSS accepted recently) and how many health resets it has had
+    health: int = 0
+    coasting: bool = False
+    health_resets: int = 0
 
 
 @dataclass(frozen=True)
@@ -260,11 +265,30 @@ def _to_wire(value: Any) -> Any:
 
 
 def encode(msg: Message) -> bytes:
-    """Encode a message as msgpack bytes (see module docstring for the layout)."""
+    """Encode a message as msgpack bytes (see module docstring for the layout).
+
+    Raises :class:`MessageError` for a non-finite number in a message whose kind requires
+    finite values (what :func:`decode` would refuse is never sent)."""
     body: dict[str, Any] = {"k": msg.KIND, "v": msg.SCHEMA_VERSION}
     for f in dataclasses.fields(msg):
         body[f.name] = _to_wire(getattr(msg, f.name))
+    if msg.FINITE:
+        check_finite(msg)
     return bytes(msgpack.packb(body, use_bin_type=True))
+
+
+def check_finite(msg: Message) -> None:
+    """Raise :class:`MessageError` naming the first non-finite numeric field of ``msg``."""
+    for f in dataclasses.fields(msg):
+        v = getattr(msg, f.name)
+        if isinstance(v, float):
+            ok = math.isfinite(v)
+        elif isinstance(v, tuple | np.ndarray):
+            ok = bool(np.all(np.isfinite(np.asarray(v, dtype=np.float64))))
+        else:
+            continue
+        if not ok:
+            raise MessageError(f"{msg.KIND}.{f.name}: non-finite value, not encoded")
 
 
 _HINTS: dict[type[Message], dict[str, Any]] = {}
@@ -343,6 +367,8 @@ def decode(payload: bytes) -> Message:
     kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         if f.name not in body:
+            if f.default is not dataclasses.MISSING:  # a field added later, with its default
+                continue
             raise MessageError(f"{kind}: missing field {f.name!r}")
         kwargs[f.name] = _convert(cls.KIND, f.name, hints[f.name], body[f.name], cls.FINITE)
     return cls(**kwargs)

@@ -77,6 +77,8 @@ class SensorConfig:
     wait_s: float
     gate: float
     noise: Mapping[str, tuple[float, ...]]
+    #: optional measuring range (``accel_full_scale`` [m/s^2], ``gyro_full_scale`` [rad/s])
+    limits: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -272,6 +274,14 @@ SENSOR_NOISE: dict[str, dict[str, str]] = {
     "airspeed": {"sigma_mps": "m/s"},
     "rpm": {"sigma_rpm": "rev/min"},
 }
+#: optional noise keys (read into ``SensorConfig.noise`` when present)
+SENSOR_NOISE_OPTIONAL: dict[str, dict[str, str]] = {
+    "baro": {"bias_sigma_m": "m", "bias_random_walk": "m/sqrt(s)"},  # baro offset state
+}
+#: optional measuring ranges (``SensorConfig.limits``; applied at decode, ``shared/limits.py``)
+SENSOR_LIMITS: dict[str, dict[str, str]] = {
+    "imu": {"accel_full_scale": "m/s^2", "gyro_full_scale": "rad/s"},
+}
 
 
 def _sensors(r: Reader) -> dict[str, SensorConfig]:
@@ -280,6 +290,14 @@ def _sensors(r: Reader) -> dict[str, SensorConfig]:
         base = f"sensors.{name}"
         enabled = r.boolean(f"{base}.enabled") if r.has(f"{base}.enabled") else True
         noise = {nk: r.numbers(f"{base}.{nk}", unit, None) for nk, unit in noise_keys.items()}
+        for nk, unit in SENSOR_NOISE_OPTIONAL.get(name, {}).items():
+            if r.has(f"{base}.{nk}"):
+                noise[nk] = r.numbers(f"{base}.{nk}", unit, None)
+        limits = {
+            k: r.number(f"{base}.{k}", unit)
+            for k, unit in SENSOR_LIMITS.get(name, {}).items()
+            if r.has(f"{base}.{k}")
+        }
         out[name] = SensorConfig(
             name=name,
             enabled=enabled,
@@ -287,6 +305,7 @@ def _sensors(r: Reader) -> dict[str, SensorConfig]:
             wait_s=r.number(f"{base}.wait_s", "s"),
             gate=r.number(f"{base}.gate", "-"),
             noise=noise,
+            limits=limits,
         )
     return out
 
@@ -373,6 +392,34 @@ def parse_platform_config(data: Any, path: str = "<memory>") -> PlatformConfig:
         coefficients_source="config" if has_coef else "generic",
     )
     r.check_unknown()
+    return _physical(cfg)
+
+
+def _physical(cfg: PlatformConfig) -> PlatformConfig:
+    """Physical limits checked in code, whatever optional ``min``/``max`` the YAML gives:
+    positive mass, geometry, air density and time constants (the inertia tensor's positive
+    definiteness is checked by ``_inertia``), positive periods, non-negative noise."""
+    where = cfg.path
+    positive = {
+        "airframe.mass": cfg.mass, "airframe.S": cfg.S, "airframe.b": cfg.b,
+        "airframe.c": cfg.c, "airframe.D": cfg.D, "atmosphere.rho": cfg.rho,
+        "filter.period_s": cfg.filter.period_s, "filter.retention_s": cfg.filter.retention_s,
+    }  # fmt: skip
+    for i, a in enumerate(cfg.actuators):
+        positive[f"actuators[{i}].tau"] = a.tau
+    for name, sc in cfg.sensors.items():
+        positive[f"sensors.{name}.period_s"] = sc.period_s
+    for key, v in positive.items():
+        if not v > 0.0:
+            raise ConfigError(f"{where}: {key}: must be > 0, got {v}")
+    for name, sc in cfg.sensors.items():
+        for nk, vals in sc.noise.items():
+            if any(x < 0.0 for x in vals):
+                raise ConfigError(f"{where}: sensors.{name}.{nk}: must be >= 0, got {vals}")
+        if sc.wait_s < 0.0:
+            raise ConfigError(f"{where}: sensors.{name}.wait_s: must be >= 0, got {sc.wait_s}")
+    if cfg.filter.buffer_capacity < 1:
+        raise ConfigError(f"{where}: filter.buffer_capacity: must be >= 1")
     return cfg
 
 
