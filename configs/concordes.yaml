@@ -120,7 +120,7 @@ filter:
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
-  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  # Wind model (read by vdm_estimator/tuning.py; docs/estimator.md "Wind model").
   wind_model:
     horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "as tp2 (delta 72 -> 66 m with coast_sigma 0.4; docs/estimator.md round 3)"}
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V"}

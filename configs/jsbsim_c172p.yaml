@@ -5,11 +5,10 @@
 # the non-dimensional coefficients are a priori: the Aerosonde set of configs/tp2.yaml except the
 # lift slope, from the aspect ratio (Helmbold, AR = b^2/S = 7.37: 4.80 /rad). The propeller map
 # is a linear fit of the flown propeller speed against throttle (25 m/s trims are not c172p's).
-# platform.name stays `tp2` because the generated filter code is chosen by name today (issue 14
-# section 2 will let any name use its kind's code).
+# The generated filter code belongs to platform.kind (conventional: the tp2 model); the name is free.
 schema: 1
 platform:
-  name: tp2
+  name: c172p
   kind: conventional
 
 airframe:
@@ -139,7 +138,7 @@ filter:
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
-  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  # Wind model (read by vdm_estimator/tuning.py; docs/estimator.md "Wind model").
   wind_model:
     horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "tuned on rtf15 + off13 (mean outage RMS 264 m vs 309 m at 1.5; docs/estimator.md)"}
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}

@@ -137,7 +137,7 @@ filter:
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
-  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  # Wind model (read by vdm_estimator/tuning.py; docs/estimator.md "Wind model").
   wind_model:
     horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "tuned on rtf15 + off13 (mean outage RMS 264 m vs 309 m at 1.5; docs/estimator.md)"}
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V = 200 m / 25 m/s"}
@@ -146,7 +146,7 @@ filter:
     mean_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "random walk of the mean horizontal wind state (the gusts decay to it; its uncertainty is in P)", source: "chosen: the simulated mean wind moves ~1.5 m/s over 900 s (0.6 m/s per minute at most); docs/estimator.md round 5"}
     coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "tuned: = the gust drive sqrt(2 sigma^2/tau) = 0.4, i.e. the gusts stay free while coasting (rtf15 458 -> 352 m, off13 70 -> 66 m; docs/estimator.md round 3)"}
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
-  # Coefficient dynamics (vdm_estimator/platforms/tuning.py CoefficientModel; docs/estimator.md round 5).
+  # Coefficient dynamics (vdm_estimator/tuning.py CoefficientModel; docs/estimator.md round 5).
   coefficient_model:
     tau_s: {value: 600.0, unit: s, min: 0, max: 1000000, description: "Gauss-Markov time constant of the coefficients toward their priors (0: random walk coef_rel); held and considered (Schmidt) while coasting", source: "chosen: the paper's 10-min calibration window"}
   recovery:

@@ -63,6 +63,10 @@ def _over(values: tuple[float, ...], limit: float) -> bool:
 
 
 def _sigmas_bad(sig: tuple[float, ...], hi: float) -> bool:
+    """All zero is "the receiver gave none" (the config's sigma applies,
+    ``vdm_estimator/sensor_sigma.py``); otherwise every component in (0, hi]."""
+    if all(s == 0.0 for s in sig):
+        return False
     return any(not 0.0 < s <= hi for s in sig)
 
 

@@ -331,9 +331,7 @@ def _filter(r: Reader) -> FilterConfig:
 
 
 def _inertia(r: Reader) -> tuple[tuple[float, float, float], ...]:
-    g = {
-        k: r.number(f"airframe.{k}", "kg m^2") for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")
-    }
+    g = {k: r.number(f"airframe.{k}", "kg m^2") for k in ("Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz")}
     tensor = (
         (g["Ixx"], -g["Ixy"], -g["Ixz"]),
         (-g["Ixy"], g["Iyy"], -g["Iyz"]),

@@ -29,6 +29,7 @@ from vdm_estimator.core.vdm import build_vdm, reset_vdm
 from vdm_estimator.giinav.config import GiiNavConfig
 from vdm_estimator.giinav.navigator import GiiNav
 from vdm_estimator.outages import check_spans, in_outage, parse_outage
+from vdm_estimator.sensor_sigma import GnssSigmas
 
 #: flight-log key suffix -> VDM stream name
 STREAMS = {
@@ -129,6 +130,8 @@ def run_navigation(
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
     gii = GiiNav(giinav_config or GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
     rec = _Recorder()
+    sigmas = GnssSigmas(cfg)
+    pitot = cfg.sensors["airspeed"].enabled  # a disabled sensor is used by nobody
     rm: ResourceManager | None = None
     u_last: Arr | None = None
     omega_last: Sequence[float] | None = None
@@ -140,12 +143,14 @@ def run_navigation(
     for suffix, now, msg in messages:
         if suffix in GNSS and in_outage(msg.t_ns, outages):
             continue
+        if isinstance(msg, Airspeed) and not pitot:
+            continue
         if isinstance(msg, ControlCommand):
             u_last = np.array(msg.u, dtype=np.float64)
             if rm is not None:
                 rm.push_command(msg.t_ns, u_last)
         elif suffix in STREAMS:
-            _giinav(gii, msg, rec)
+            _giinav(gii, msg, rec, sigmas)
             if isinstance(msg, ImuSample):
                 omega_last = msg.omega_b  # to an array at the hand-over
             if isinstance(msg, Airspeed):
@@ -183,7 +188,7 @@ def run_navigation(
     return out
 
 
-def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
+def _giinav(gii: GiiNav, msg: Message, rec: _Recorder, sigmas: GnssSigmas) -> None:
     if isinstance(msg, ImuSample):
         if msg.t_ns > gii._t_ns:  # GiiNav requires increasing IMU time
             gii.process_imu(msg.t_ns, msg.f_b, msg.omega_b)  # type: ignore[arg-type]
@@ -193,9 +198,9 @@ def _giinav(gii: GiiNav, msg: Message, rec: _Recorder) -> None:
                 sig = np.sqrt(np.diag(s.covariance)[:3])
                 rec.gii.append((msg.t_ns, s.lla, s.v_n, s.q_nb, sig))
     elif isinstance(msg, GnssPos):
-        gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), np.array(msg.sigma_ned))
+        gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), sigmas.position(msg.sigma_ned))
     elif isinstance(msg, GnssVel):
-        gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), np.array(msg.sigma_n))
+        gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), sigmas.velocity(msg.sigma_n))
     elif isinstance(msg, Airspeed):
         gii.process_airspeed(msg.t_ns, msg.tas_mps)
 

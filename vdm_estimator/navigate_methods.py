@@ -27,13 +27,15 @@ from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_re
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
 from vdm_estimator.navigate import run_navigation
 from vdm_estimator.outages import outage_windows_ns
+from vdm_estimator.sensor_sigma import GnssSigmas
 from vdm_estimator.solution import Solution
 
 VDM_VARIANTS = ("vdm", "vdm_full", "vdm_airspeed")
 
 
 def _layouts(platform: str) -> dict[int, Any]:
-    """Generated module of each layout, keyed by its state size."""
+    """Generated module of each layout of model ``platform`` (``cfg.model``), keyed by its
+    state size."""
     mods = [
         importlib.import_module(f"vdm_estimator.generated.{platform}_{v}")
         for v in ("full", "reduced")
@@ -116,8 +118,10 @@ def _per_epoch_step_ms(t_ns: np.ndarray, raw: dict[str, Any]) -> np.ndarray:
     return out
 
 
-def _events(flight: FlightLog) -> Iterator[SensorEvent]:
-    """The flight's IMU, GNSS and airspeed samples as GiiNav events, in arrival order."""
+def _events(flight: FlightLog, cfg: PlatformConfig) -> Iterator[SensorEvent]:
+    """The flight's IMU, GNSS and airspeed samples as GiiNav events, in arrival order (GNSS
+    sigmas by the rule of :mod:`vdm_estimator.sensor_sigma`)."""
+    sig = GnssSigmas(cfg)
     suffixes = (keys.IMU, keys.GNSS_POS, keys.GNSS_VEL, keys.AIRSPEED)
     last_imu = -1
     for _, _, m in flight.messages(suffixes):
@@ -126,9 +130,9 @@ def _events(flight: FlightLog) -> Iterator[SensorEvent]:
                 last_imu = m.t_ns
                 yield SensorEvent(m.t_ns, "imu", np.array(m.f_b), np.array(m.omega_b))
         elif isinstance(m, GnssPos):
-            yield SensorEvent(m.t_ns, "gnss_pos", np.array(m.lla), np.array(m.sigma_ned))
+            yield SensorEvent(m.t_ns, "gnss_pos", np.array(m.lla), sig.position(m.sigma_ned))
         elif isinstance(m, GnssVel):
-            yield SensorEvent(m.t_ns, "gnss_vel", np.array(m.v_n), np.array(m.sigma_n))
+            yield SensorEvent(m.t_ns, "gnss_vel", np.array(m.v_n), sig.velocity(m.sigma_n))
         elif isinstance(m, Airspeed):
             yield SensorEvent(m.t_ns, "airspeed", np.array([m.tas_mps]))
 
@@ -163,7 +167,7 @@ def navigate_methods(
     truth = json.loads(info.extra.get("vdm_truth_coefficients", "{}"))
     meta: dict[str, Any] = {
         "scenario": info.scenario, "platform": cfg.name, "t0_ns": info.t0_ns,
-        "outages": [list(s) for s in spans], "coef_names": coef_column_names(cfg.name),
+        "outages": [list(s) for s in spans], "coef_names": coef_column_names(cfg.model),
         "coef_truth": {k: v for k, v in truth.items() if k in cfg.coefficient_names},
         "wall_s": {}, "stats": {},
     }  # fmt: skip
@@ -177,7 +181,7 @@ def navigate_methods(
         raw = run_navigation(flight.messages(), vcfg, outages, reduce, None, gcfg)
         meta["wall_s"][name] = time.perf_counter() - t
         if name in VDM_VARIANTS and len(raw["t_ns"]):
-            sol.add(name, **vdm_arrays(raw, cfg.name))
+            sol.add(name, **vdm_arrays(raw, cfg.model))
             meta.setdefault("health", {})[name] = health_summary(raw)
             if "stats_full" in raw:
                 meta["stats"][name] = raw["stats_full"]
@@ -188,7 +192,7 @@ def navigate_methods(
                     q_nb=raw["giinav_q_nb"], sigma=raw["giinav_sigma_pos"])  # fmt: skip
     if "dead_reckoning" in methods:
         t = time.perf_counter()
-        res = run_events(wind_dead_reckoning(gcfg), _events(flight), outages)
+        res = run_events(wind_dead_reckoning(gcfg), _events(flight, cfg), outages)
         meta["wall_s"]["dead_reckoning"] = time.perf_counter() - t
         ok = res.aligned
         sol.add("dead_reckoning", t_ns=res.t_ns[ok], lla=res.lla[ok], v_n=res.v_n[ok],

@@ -37,6 +37,7 @@ from dataclasses import dataclass, fields
 from vdm_estimator.config_reader import Reader
 from vdm_estimator.core.health import HealthLimits
 
+
 @dataclass(frozen=True)
 class WindModel:
     """Vertical wind Gauss-Markov: stationary sigma [m/s], time constant [s] (<= 0: random walk)."""

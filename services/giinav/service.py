@@ -21,9 +21,10 @@ from shared.limits import OUT_OF_RANGE, load_limits
 from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample, Message, NavSolution, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit, empty_matrix
 from shared.service import Service, ServiceConfig, encode
-from vdm_estimator.config import resolve_config_path
+from vdm_estimator.config import PlatformConfig, load_platform_config, resolve_config_path
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
 from vdm_estimator.giinav.navigator import GUARD, IMU_GAP, GiiNav, GiiNavSolution, VdmInitialState
+from vdm_estimator.sensor_sigma import GnssSigmas
 
 log = logging.getLogger(__name__)
 
@@ -41,9 +42,10 @@ FRESH_INIT_EVERY = 50
 def giinav_config(platform: str = "tp2", imu: str = "stim318") -> GiiNavConfig:
     """GiiNav settings as the offline runner builds them: the platform's GNSS lever arm
     ``r_bG - r_bI`` [m, body] and the IMU noise class."""
-    from vdm_estimator.config import load_platform_config
+    return _giinav_config(load_platform_config(platform), imu)
 
-    cfg = load_platform_config(platform)
+
+def _giinav_config(cfg: PlatformConfig, imu: str) -> GiiNavConfig:
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
     noise = ImuNoise.low_cost_mems() if imu == "mems" else ImuNoise.stim318()
     return GiiNavConfig(imu=noise, lever_gnss=lever)  # type: ignore[arg-type]
@@ -82,7 +84,10 @@ class GiiNavService(Service):
     def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
         super().__init__(session, config)
         platform = str(config.get("platform", "tp2"))
-        self.gii = GiiNav(giinav_config(platform, str(config.get("imu", "stim318"))))
+        cfg = load_platform_config(platform)
+        self.gii = GiiNav(_giinav_config(cfg, str(config.get("imu", "stim318"))))
+        self.sigmas = GnssSigmas(cfg)  # message sigma, else the config's
+        self.pitot = cfg.sensors["airspeed"].enabled  # disabled: not fed to GiiNav
         self.limits = load_limits(resolve_config_path(platform))  # IMU full scale
         self.every = int(config.get("publish_every", DEFAULT_PUBLISH_EVERY))
         if self.every < 1:
@@ -131,12 +136,12 @@ class GiiNavService(Service):
             self.counters["imu"] += 1
             return True
         if isinstance(msg, GnssPos):
-            gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), np.array(msg.sigma_ned))
+            gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), self.sigmas.position(msg.sigma_ned))
             self.counters["gnss_pos"] += 1
         elif isinstance(msg, GnssVel):
-            gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), np.array(msg.sigma_n))
+            gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), self.sigmas.velocity(msg.sigma_n))
             self.counters["gnss_vel"] += 1
-        elif isinstance(msg, Airspeed):
+        elif isinstance(msg, Airspeed) and self.pitot:
             gii.process_airspeed(msg.t_ns, msg.tas_mps)
             self.counters["airspeed"] += 1
         return False

@@ -51,6 +51,7 @@ from shared.messages import ControlCommand, Message, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
+from vdm_estimator.config_model import check_model
 from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.health import flag_names
 from vdm_estimator.core.manager import ResourceManager
@@ -71,7 +72,7 @@ class VdmService(Service):
 
     def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
         super().__init__(session, config)
-        cfg = load_platform_config(str(config.get("platform", "tp2")))
+        cfg = check_model(load_platform_config(str(config.get("platform", "tp2"))))
         self.latency = str(config.get("latency", DEFAULT_LATENCY))
         if self.latency not in LATENCY_MODES:
             raise ValueError(f"vdm: latency must be one of {LATENCY_MODES}, got {self.latency!r}")
@@ -304,9 +305,9 @@ class VdmService(Service):
 
 
 def used_streams(cfg: PlatformConfig) -> tuple[str, ...]:
-    """Sensor keys the service needs: the fused streams, the IMU (clock, hand-over) and the
-    airspeed (hand-over); unfused baro / rpm are not subscribed (they cost decode time)."""
-    names = {n for n, c in cfg.sensors.items() if c.enabled} | {"imu", "airspeed"}
+    """Sensor keys the service needs: the enabled streams and the IMU (clock, hand-over); a
+    sensor disabled in the config is not subscribed (not fused, not used at the hand-over)."""
+    names = {n for n, c in cfg.sensors.items() if c.enabled} | {"imu"}
     return tuple(k for k, n in STREAMS.items() if n in names)
 
 

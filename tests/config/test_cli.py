@@ -29,4 +29,4 @@ def test_config_check_reports_a_bad_file(
 ) -> None:
     assert main(["config-check", "tp2", "concordes"]) == 0
     assert main(["config-check", "/nonexistent/x.yaml"]) == 1
-    assert "cannot read" in capsys.readouterr().out
+    assert "cannot read" in capsys.readouterr().err

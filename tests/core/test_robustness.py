@@ -23,12 +23,13 @@ S = 10**9
 
 
 def tuned_config(tmp_path: Path, filter_keys: dict[str, dict[str, float]]) -> PlatformConfig:
-    """tp2 with extra ``filter.<section>.<key>`` leaves (``platforms/tuning.py``)."""
+    """tp2 with extra ``filter.<section>.<key>`` leaves (``vdm_estimator/tuning.py``)."""
     doc = yaml.safe_load((Path(load_platform_config("tp2").path)).read_text())
     for section, leaves in filter_keys.items():
         node = doc["filter"].setdefault(section, {})
         for k, v in leaves.items():
-            node[k] = {"value": v, "unit": "-", "description": "test override"}
+            unit = node.get(k, {}).get("unit", "s")  # the callers override times [s]
+            node[k] = {"value": v, "unit": unit, "description": "test override"}
     p = tmp_path / f"tp2_{abs(hash(str(filter_keys)))}.yaml"
     p.write_text(yaml.safe_dump(doc))
     return load_platform_config(str(p))

@@ -93,4 +93,4 @@ def test_cli_summary_and_bad_file(tmp_path: Path, capsys: pytest.CaptureFixture[
         main(["import", "ardupilot", str(tmp_path / "bad.bin"), "-o", str(tmp_path / "g.mcap")])
         == 1
     )
-    assert "bad.bin" in capsys.readouterr().out
+    assert "bad.bin" in capsys.readouterr().err

@@ -28,8 +28,8 @@ def _folder(d: Path, n: int = 50) -> Path:
     )
     _write(
         d / "gnss.csv",
-        "t_s,lat_deg,lon_deg,height_m,vel_n,vel_e,vel_d,std_n",
-        [[x, 47.0, 8.0, 500.0, 20.0, 0.0, 0.0, 1.5] for x in t[::10]],
+        "t_s,lat_deg,lon_deg,height_m,vel_n,vel_e,vel_d,std_n,std_e,std_d",
+        [[x, 47.0, 8.0, 500.0, 20.0, 0.0, 0.0, 1.5, 2.0, 4.0] for x in t[::10]],
     )
     _write(
         d / "commands.csv",
@@ -57,7 +57,10 @@ def test_good_folder_imports(tmp_path: Path) -> None:
     assert imu["t_ns"][1] - imu["t_ns"][0] == pytest.approx(10_000_000, abs=1000)
     pos = log.arrays(keys.GNSS_POS)
     assert pos["lla"][0] == pytest.approx([np.radians(47.0), np.radians(8.0), 500.0])
-    assert pos["sigma_ned"][0] == pytest.approx([1.5, 2.0, 4.0])  # given + defaults
+    assert pos["sigma_ned"][0] == pytest.approx([1.5, 2.0, 4.0])  # given
+    vel = log.arrays(keys.GNSS_VEL)  # not given: 0, the config's sigma applies
+    assert vel["sigma_n"][0].tolist() == [0.0, 0.0, 0.0]
+    assert log.arrays(keys.BARO)["sigma_m"].tolist() == [0.0] * 10
     assert log.arrays(keys.CC)["u"][0].tolist() == [0.6, 0.1, -0.1, 0.0]
     assert log.count(keys.BARO) == 10 and log.count(keys.REFERENCE_TRUTH) == 5
     assert keys.AIRSPEED not in log.suffixes()
@@ -122,3 +125,62 @@ def test_missing_required_file(tmp_path: Path) -> None:
     (d / "gnss.csv").unlink()
     with pytest.raises(DataImportError, match="required file gnss.csv"):
         import_csv(d, tmp_path / "f.mcap")
+
+
+def test_other_airframe_imports_with_its_own_config(tmp_path: Path) -> None:
+    import yaml
+
+    from vdm_estimator.config import CONFIG_DIR
+
+    raw = yaml.safe_load((CONFIG_DIR / "concordes.yaml").read_text())
+    raw["platform"] = {"name": "mywing", "kind": "delta"}
+    cfg = tmp_path / "mywing.yaml"
+    cfg.write_text(yaml.safe_dump(raw))
+    (tmp_path / "in").mkdir()
+    d = _folder(tmp_path / "in")
+    _write(d / "commands.csv", "t_s,throttle,elevon_left,elevon_right", [[T0, 0.5, 0.2, -0.2]])
+    info = import_csv(d, tmp_path / "f.mcap", platform=str(cfg))
+    assert info.platform == str(cfg)
+    assert read_flight(tmp_path / "f.mcap").stream(keys.CC)[0].u == (0.5, 0.2, -0.2)
+
+
+def test_failed_import_leaves_no_part_file_and_errs_on_stderr(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from vdm_estimator.cli import main
+
+    d = _folder(tmp_path)
+    p = d / "reference.csv"  # read last: the .part file exists when it fails
+    p.write_text(p.read_text().replace("1.0,0.0,0.0,0.0\n", "0.5,0.0,0.0,0.0\n", 1))
+    out = tmp_path / "f.mcap"
+    assert main(["import", "csv", str(d), "-o", str(out)]) == 1
+    cap = capsys.readouterr()
+    assert "reference.csv" in cap.err and "error" not in cap.out
+    assert not out.exists() and not (tmp_path / "f.mcap.part").exists()
+
+
+def test_partial_gnss_sigmas_are_an_error(tmp_path: Path) -> None:
+    d = _folder(tmp_path)
+    p = d / "gnss.csv"
+    p.write_text(p.read_text().replace(",std_e,std_d", "").replace(",2.0,4.0", ""))
+    with pytest.raises(DataImportError, match="std_n,std_e,std_d: give all three or none"):
+        import_csv(d, tmp_path / "f.mcap")
+
+
+def test_disabled_pitot_is_not_used_by_identify(tmp_path: Path) -> None:
+    import dataclasses
+
+    from vdm_estimator.config import load_platform_config
+    from vdm_estimator.identify.flight import load_flight
+
+    d = _folder(tmp_path)
+    _write(d / "airspeed.csv", "t_s,tas_mps", [[T0 + 0.05 * i, 20.0] for i in range(10)])
+    out = tmp_path / "f.mcap"
+    import_csv(d, out)
+    cfg = load_platform_config("tp2")
+    assert not cfg.sensors["airspeed"].enabled
+    assert load_flight(out, "reference", cfg).tas is None
+    on = dict(cfg.sensors)
+    on["airspeed"] = dataclasses.replace(on["airspeed"], enabled=True)
+    fi = load_flight(out, "reference", dataclasses.replace(cfg, sensors=on))
+    assert fi.tas is not None and fi.tas_sigma == 0.5  # none given: the config's sigma

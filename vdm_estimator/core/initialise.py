@@ -9,7 +9,7 @@ Sources of each block (``docs/estimator.md``):
   of the command range ``|gain|`` (plus the offset for a zero gain);
 - coefficients (full layout): the platform's a-priori values and sigmas;
 - gyro bias: the conventional estimate, its sigma capped at ``filter.init.bias_w_sigma_max``
-  (``platforms/tuning.py``);
+  (``vdm_estimator/tuning.py``);
 - wind: the conventional filter's wind estimate if it has one; else from an airspeed sample,
   ``w_n = v_n - R_nb [TAS, 0, 0]`` with sigma ``init.wind_sigma``; else zero with that sigma.
 """

@@ -10,6 +10,7 @@ import numpy as np
 import yaml
 
 from vdm_estimator.config import (
+    CoefficientPrior,
     ConfigError,
     PlatformConfig,
     parse_platform_config,
@@ -42,8 +43,9 @@ class Identification:
 
 def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
     """A platform config for identification: geometry, mass and inertia are required; the
-    ``coefficients`` section may be missing (a new airframe): it is then filled with
-    placeholders of the platform kind's model (reported as having no a-priori value)."""
+    ``coefficients`` section may be missing (a new airframe). The typed loader then gives the
+    kind's generic priors (``config.generic_coefficients``); identification uses no prior for
+    them: they become placeholders of the kind's model (reported as having no a-priori value)."""
     path = resolve_config_path(name_or_path)
     try:
         raw = yaml.safe_load(path.read_text())
@@ -60,22 +62,20 @@ def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
             f"{path}: config lacks geometry/mass/inertia needed by identification: "
             f"{', '.join(missing)}"
         )
-    kind = (raw.get("platform") or {}).get("kind")
-    placeholders: list[str] = []
-    if not raw.get("coefficients"):
-        try:
-            names = model_for(str(kind)).all_names
-        except ValueError as exc:
-            raise IdentificationError(f"{path}: platform.kind: {exc}") from None
-        raw["coefficients"] = {
-            n: {"value": 0.0, "sigma": 0.0, "unit": "-", "description": n, "source": "placeholder"}
-            for n in names
-        }
-        placeholders = list(names)
     try:
         cfg = parse_platform_config(raw, str(path))
     except ConfigError as exc:
         raise IdentificationError(str(exc)) from exc
+    placeholders: list[str] = []
+    if cfg.coefficients_source == "generic":
+        try:
+            names = model_for(cfg.kind).all_names
+        except ValueError as exc:
+            raise IdentificationError(f"{path}: platform.kind: {exc}") from None
+        cfg = dataclasses.replace(
+            cfg, coefficients=tuple(CoefficientPrior(n, 0.0, 0.0) for n in names)
+        )
+        placeholders = list(names)
     return dataclasses.replace(cfg, extra={PLACEHOLDER: tuple(placeholders)})
 
 

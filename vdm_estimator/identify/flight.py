@@ -58,7 +58,7 @@ def load_flight(
     if nav_source == "giinav" or (nav_source == "auto" and not has_ref):
         if cfg is None:
             raise IdentificationError(f"{path}: the GiiNav source needs the platform config")
-        tr = giinav_track(log, cfg.r_bG, cfg.r_bI)
+        tr = giinav_track(log, cfg)
         if tr.t_ns.size < 2:
             raise IdentificationError(f"{path}: GiiNav did not align (no usable INS/GNSS solution)")
         nav_t, v_n, q, source = _sec(tr.t_ns, t0), tr.v_n, tr.q_nb, "giinav"
@@ -77,11 +77,15 @@ def load_flight(
     if raw:
         truth = {str(k): float(v) for k, v in json.loads(raw).items()}
     tas_t = tas = None
-    tas_sigma = 0.5
-    if keys.AIRSPEED in have and log.count(keys.AIRSPEED) > 1:
+    tas_sigma = 0.5 if cfg is None else float(cfg.sensors["airspeed"].noise["sigma_mps"][0])
+    pitot = cfg is None or cfg.sensors["airspeed"].enabled  # disabled in the config: unused
+    if pitot and keys.AIRSPEED in have and log.count(keys.AIRSPEED) > 1:
         air = log.arrays(keys.AIRSPEED)
         tas_t, tas = _sec(air["t_ns"], t0), np.asarray(air["tas_mps"], float)
-        tas_sigma = float(np.median(air["sigma_mps"]))
+        given = np.asarray(air["sigma_mps"], float)
+        given = given[given > 0.0]  # 0: the receiver gave none (docs/log-format.md)
+        if given.size:
+            tas_sigma = float(np.median(given))
     dt = np.asarray(imu["dt_s"], float)
     return FlightInputs(
         t_imu=_sec(imu["t_ns"], t0), f_imu=f_imu, w_imu=w_imu, nav_t=nav_t,

@@ -15,6 +15,8 @@ import numpy.typing as npt
 from shared import keys
 from shared.flightlog import FlightLog
 from shared.messages import GnssPos, GnssVel, ImuSample
+from vdm_estimator.config import PlatformConfig
+from vdm_estimator.sensor_sigma import GnssSigmas
 
 Arr = npt.NDArray[np.float64]
 
@@ -30,14 +32,14 @@ class InsTrack:
     bias_w: Arr
 
 
-def giinav_track(
-    log: FlightLog, r_bG: tuple[float, ...], r_bI: tuple[float, ...], every: int = 2
-) -> InsTrack:
-    """Run GiiNav over the log (IMU, GNSS position and velocity) and record its solution."""
+def giinav_track(log: FlightLog, cfg: PlatformConfig, every: int = 2) -> InsTrack:
+    """Run GiiNav over the log (IMU, GNSS position and velocity; GNSS sigmas by the rule of
+    :mod:`vdm_estimator.sensor_sigma`) and record its solution."""
     from vdm_estimator.giinav.config import GiiNavConfig
     from vdm_estimator.giinav.navigator import GiiNav
 
-    lever = tuple(g - i for g, i in zip(r_bG, r_bI, strict=True))
+    sig = GnssSigmas(cfg)
+    lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
     gii = GiiNav(GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
     rows: list[tuple[int, Arr, Arr, Arr, Arr]] = []
     n = 0
@@ -53,9 +55,9 @@ def giinav_track(
                 s = gii.solution()
                 rows.append((msg.t_ns, s.v_n, s.q_nb, s.bias_f, s.bias_w))
         elif isinstance(msg, GnssPos):
-            gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), np.array(msg.sigma_ned))
+            gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), sig.position(msg.sigma_ned))
         elif isinstance(msg, GnssVel):
-            gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), np.array(msg.sigma_n))
+            gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), sig.velocity(msg.sigma_n))
     if len(rows) < 2:
         return InsTrack(np.zeros(0, np.int64), *(np.zeros((0, k)) for k in (3, 4, 3, 3)))
     t, v, q, bf, bw = zip(*rows, strict=True)

@@ -13,20 +13,25 @@ from pathlib import Path
 from typing import Any
 
 from shared import keys
-from shared.flightlog import FlightInfo, FlightLogWriter
+from shared.flightlog import FlightInfo
 from vdm_estimator.importers import ardupilot_map as am
 from vdm_estimator.importers.ardupilot_read import read_ardupilot
-from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
 from vdm_estimator.importers.csv_tables import DataImportError
+from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_log
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog import map_arg
 from vdm_estimator.importers.ulog_actuators import MapSpec
 from vdm_estimator.importers.ulog_map import _recorded, commands
 from vdm_estimator.outages import parse_outage
+from vdm_estimator.sensor_sigma import NO_SIGMA
 
 
 def _items(
-    path: Path, platform: str, overrides: tuple[MapSpec, ...], ekf: bool, s: ImportSummary
+    path: Path,
+    names: tuple[str, ...],
+    overrides: tuple[MapSpec, ...],
+    ekf: bool,
+    s: ImportSummary,
 ) -> list[Any]:
     log = read_ardupilot(path)
     gps = am._best(log, "GPS", s, am._gps_ok)
@@ -42,11 +47,11 @@ def _items(
     items += _recorded(am.gnss(log.tables[gps], gpa, c), gps, s)
     ak = am._best(log, "ARSP", s)
     if ak is not None:
-        items += _recorded(am.scalar(log.tables[ak], "Airspeed", keys.AIRSPEED, c, 0.5), ak, s)
+        items += _recorded(am.scalar(log.tables[ak], "Airspeed", keys.AIRSPEED, c, NO_SIGMA), ak, s)
     bk = am._best(log, "BARO", s)
     if bk is not None:
-        items += _recorded(am.scalar(log.tables[bk], "Alt", keys.BARO, c, 1.0), bk, s)
-    t, u = am.servo_commands(log, PLATFORM_ACTUATORS[platform], overrides, s)
+        items += _recorded(am.scalar(log.tables[bk], "Alt", keys.BARO, c, NO_SIGMA), bk, s)
+    t, u = am.servo_commands(log, names, overrides, s)
     items += _recorded(commands(t, u, c), "RCOU", s)
     if ekf:
         items += _recorded(am.ekf_track(log, c, s), "XKF1", s)
@@ -65,11 +70,10 @@ def import_ardupilot(
 ) -> tuple[FlightInfo, ImportSummary]:
     """Convert an ArduPilot log to a flight log at ``out``; raises :class:`DataImportError`."""
     p = Path(path)
-    if platform not in PLATFORM_ACTUATORS:
-        raise DataImportError(f"unknown platform {platform!r}")
+    names = platform_commands(platform)
     summary = ImportSummary()
     try:
-        items = _items(p, platform, overrides, ekf, summary)
+        items = _items(p, names, overrides, ekf, summary)
     except (am.ApMapError, ValueError) as exc:
         if isinstance(exc, DataImportError):
             raise
@@ -83,11 +87,7 @@ def import_ardupilot(
         outages,
         extra={"source": str(p.resolve())},
     )
-    tmp = Path(out).with_suffix(Path(out).suffix + ".part")
-    with FlightLogWriter(tmp, info) as w:
-        for suffix, msg, t in items:
-            w.write(suffix, msg, log_time_ns=t)
-    tmp.replace(out)
+    write_log(out, info, items)
     return info, summary
 
 
@@ -96,7 +96,7 @@ def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser("ardupilot", help="import an ArduPilot DataFlash .bin or .tlog")
     p.add_argument("file", help="ArduPilot log (.bin DataFlash or .tlog telemetry)")
     p.add_argument("-o", "--output", required=True, help="flight log to write (.mcap)")
-    p.add_argument("--platform", default="tp2", choices=sorted(PLATFORM_ACTUATORS))
+    p.add_argument("--platform", default="tp2", help=PLATFORM_HELP)
     p.add_argument("--map", action="append", type=map_arg, default=[], metavar="NAME=[-]RCOU[n]",
                    help="take command NAME from servo output n (normalised with SERVOn_MIN/MAX/"
                    "TRIM, sign as given; repeatable)")  # fmt: skip
@@ -114,8 +114,7 @@ def run(args: argparse.Namespace) -> int:
             not args.no_ekf,
         )  # fmt: skip
     except DataImportError as exc:
-        print(f"error: {exc}")
-        return 1
+        return fail(exc)
     print(summary.format(info.t0_ns))
     print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")
     return 0

@@ -3,6 +3,9 @@
 Layout (``docs/log-format.md``, section "Generic CSV import"): ``imu.csv``, ``gnss.csv``,
 ``commands.csv`` and optional ``airspeed.csv``, ``baro.csv``, ``rpm.csv``, ``reference.csv``;
 all times ``t_s`` are GPS time in seconds (float: resolution ~0.25 us at today's GPS times).
+The command columns are the commands of the ``--platform`` config (its kind's). A sigma column
+left out is written as 0, "not given": the filters then use the config's sigma
+(:mod:`vdm_estimator.sensor_sigma`); GNSS sigmas come as all three axes or none.
 """
 
 from __future__ import annotations
@@ -17,9 +20,12 @@ from shared import keys
 from shared import messages as m
 from shared.flightlog import FlightInfo, FlightLogWriter
 from vdm_estimator.importers.csv_tables import Col, DataImportError, read_table
+from vdm_estimator.importers.output import PLATFORM_HELP, fail, part_file, platform_commands
 from vdm_estimator.outages import parse_outage
+from vdm_estimator.sensor_sigma import NO_SIGMA
 
-#: Actuator command names per platform config, in ``u`` order (docs/conventions.md).
+#: Command names of each generated model, in ``u`` order (docs/conventions.md); a test checks
+#: them against the generated ``U_NAMES``. The importers take them from the ``--platform`` config.
 PLATFORM_ACTUATORS: dict[str, tuple[str, ...]] = {
     "tp2": ("throttle", "aileron", "elevator", "rudder"),
     "concordes": ("throttle", "elevon_left", "elevon_right"),
@@ -42,34 +48,23 @@ GNSS_STD = [Col(f"std_{a}", SIG, 1e4, False) for a in "ned"] + [
 ]
 GNSS_COLS = [T, *LLA_COLS, *VEL_COLS, *GNSS_STD]
 REF_COLS = [T, *LLA_COLS, *VEL_COLS] + [Col(f"q{a}", -1.0, 1.0) for a in "wxyz"]
-OPTIONAL: dict[str, tuple[str, list[Col], str, float]] = {
-    # file: (key suffix, columns, sigma column, default sigma)
+OPTIONAL: dict[str, tuple[str, list[Col], str]] = {
+    # file: (key suffix, columns, sigma column)
     "airspeed.csv": (
         keys.AIRSPEED,
         [T, Col("tas_mps", 0.0, 200.0), Col("sigma_mps", SIG, 100.0, False)],
         "sigma_mps",
-        0.5,
     ),
     "baro.csv": (
         keys.BARO,
         [T, Col("height_m", -1000.0, 30000.0), Col("sigma_m", SIG, 1000.0, False)],
         "sigma_m",
-        1.0,
     ),
     "rpm.csv": (
         keys.RPM,
         [T, Col("rpm", 0.0, 60000.0), Col("sigma_rpm", SIG, 1e4, False)],
         "sigma_rpm",
-        50.0,
     ),
-}
-DEFAULT_STD = {
-    "std_n": 2.0,
-    "std_e": 2.0,
-    "std_d": 4.0,
-    "std_vel_n": 0.2,
-    "std_vel_e": 0.2,
-    "std_vel_d": 0.4,
 }
 
 
@@ -92,10 +87,20 @@ def _imu(w: FlightLogWriter, tab: dict[str, np.ndarray]) -> tuple[int, int]:
     return tn[0], tn[-1]
 
 
-def _gnss(w: FlightLogWriter, tab: dict[str, np.ndarray]) -> None:
-    n = len(tab["t_s"])
-    for k, v in DEFAULT_STD.items():
-        tab.setdefault(k, np.full(n, v))
+def _sigmas(path: Path, tab: dict[str, np.ndarray], names: list[str]) -> None:
+    """Fill absent sigma columns ``names`` with :data:`NO_SIGMA`: all three or none."""
+    given = [k for k in names if k in tab]
+    if given and len(given) != len(names):
+        raise DataImportError(
+            f"{path}: columns {','.join(names)}: give all three or none (got {','.join(given)})"
+        )
+    for k in names:
+        tab.setdefault(k, np.full(len(tab["t_s"]), NO_SIGMA))
+
+
+def _gnss(w: FlightLogWriter, tab: dict[str, np.ndarray], path: Path) -> None:
+    _sigmas(path, tab, ["std_n", "std_e", "std_d"])
+    _sigmas(path, tab, ["std_vel_n", "std_vel_e", "std_vel_d"])
     lla = np.column_stack(
         [np.radians(tab["lat_deg"]), np.radians(tab["lon_deg"]), tab["height_m"]]
     ).tolist()
@@ -107,8 +112,7 @@ def _gnss(w: FlightLogWriter, tab: dict[str, np.ndarray]) -> None:
         w.write(keys.GNSS_VEL, m.GnssVel(ti, "csv", vel[i], sv[i]))  # type: ignore[arg-type]
 
 
-def _commands(w: FlightLogWriter, path: Path, platform: str) -> None:
-    names = PLATFORM_ACTUATORS[platform]
+def _commands(w: FlightLogWriter, path: Path, names: tuple[str, ...]) -> None:
     cols = [T] + [Col(n, 0.0 if n == "throttle" else -1.0, 1.0) for n in names]
     tab = read_table(path, cols)
     u = _rows(tab, list(names))
@@ -137,11 +141,11 @@ def _reference(w: FlightLogWriter, path: Path) -> None:
         w.write(keys.REFERENCE_TRUTH, msg)
 
 
-def _optional(w: FlightLogWriter, path: Path, spec: tuple[str, list[Col], str, float]) -> None:
-    suffix, cols, sig, default = spec
+def _optional(w: FlightLogWriter, path: Path, spec: tuple[str, list[Col], str]) -> None:
+    suffix, cols, sig = spec
     tab = read_table(path, cols)
     val = tab[cols[1].name].tolist()
-    sigma = tab.get(sig, np.full(len(val), default)).tolist()
+    sigma = tab.get(sig, np.full(len(val), NO_SIGMA)).tolist()
     make: Any = {keys.AIRSPEED: m.Airspeed, keys.BARO: m.Baro, keys.RPM: m.Rpm}[suffix]
     for i, ti in enumerate(_ns(tab["t_s"])):
         w.write(suffix, make(ti, "csv", val[i], sigma[i]))
@@ -157,10 +161,7 @@ def import_csv(
 
     Raises :class:`DataImportError` (file, column, row) on bad input."""
     d = Path(folder)
-    if platform not in PLATFORM_ACTUATORS:
-        raise DataImportError(
-            f"unknown platform {platform!r} (known: {', '.join(PLATFORM_ACTUATORS)})"
-        )
+    names = platform_commands(platform)
     if not d.is_dir():
         raise DataImportError(f"{d}: not a folder")
     for req in ("imu.csv", "gnss.csv", "commands.csv"):
@@ -172,17 +173,15 @@ def import_csv(
     info = FlightInfo(
         "imported-csv", platform, t0, (t1 - t0) * 1e-9, outages, extra={"source": str(d.resolve())}
     )
-    tmp = Path(out).with_suffix(Path(out).suffix + ".part")
-    with FlightLogWriter(tmp, info) as w:
+    with part_file(out) as tmp, FlightLogWriter(tmp, info) as w:
         _imu(w, imu)
-        _gnss(w, gnss)
-        _commands(w, d / "commands.csv", platform)
+        _gnss(w, gnss, d / "gnss.csv")
+        _commands(w, d / "commands.csv", names)
         for name, spec in OPTIONAL.items():
             if (d / name).is_file():
                 _optional(w, d / name, spec)
         if (d / "reference.csv").is_file():
             _reference(w, d / "reference.csv")
-    tmp.replace(out)
     return info
 
 
@@ -191,7 +190,7 @@ def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser("csv", help="import a folder of CSV tables (docs/log-format.md)")
     p.add_argument("dir", help="folder with imu.csv, gnss.csv, commands.csv, ...")
     p.add_argument("-o", "--output", required=True, help="flight log to write (.mcap)")
-    p.add_argument("--platform", default="tp2", choices=sorted(PLATFORM_ACTUATORS))
+    p.add_argument("--platform", default="tp2", help=PLATFORM_HELP)
     p.add_argument(
         "--outage",
         action="append",
@@ -208,7 +207,6 @@ def run(args: argparse.Namespace) -> int:
     try:
         info = import_csv(args.dir, args.output, args.platform, tuple(args.outage))
     except DataImportError as exc:
-        print(f"error: {exc}")
-        return 1
+        return fail(exc)
     print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")
     return 0

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from shared.flightlog import FlightInfo, FlightLogWriter
-from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
+from shared.flightlog import FlightInfo
 from vdm_estimator.importers.csv_tables import DataImportError
+from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_log
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog_actuators import MapSpec, parse_map
 from vdm_estimator.importers.ulog_map import UlogMapError, convert
@@ -70,14 +70,11 @@ def import_ulog(
 ) -> tuple[FlightInfo, ImportSummary]:
     """Convert a ULog to a flight log at ``out``; raises :class:`DataImportError` on bad input."""
     p = Path(path)
-    if platform not in PLATFORM_ACTUATORS:
-        raise DataImportError(f"unknown platform {platform!r}")
+    commands = platform_commands(platform)
     data = load_ulog(p)
     summary = ImportSummary()
     try:
-        items = list(
-            convert(data.topics, data.params, PLATFORM_ACTUATORS[platform], overrides, summary)
-        )
+        items = list(convert(data.topics, data.params, commands, overrides, summary))
     except UlogMapError as exc:
         raise DataImportError(f"{p}: {exc}") from exc
     imu_t = [t for s, _, t in items if s == "sensor/imu"]
@@ -91,11 +88,7 @@ def import_ulog(
         outages,
         extra={"source": str(p.resolve())},
     )
-    tmp = Path(out).with_suffix(Path(out).suffix + ".part")
-    with FlightLogWriter(tmp, info) as w:
-        for suffix, msg, t in items:
-            w.write(suffix, msg, log_time_ns=t)
-    tmp.replace(out)
+    write_log(out, info, items)
     return info, summary
 
 
@@ -112,7 +105,7 @@ def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser("ulog", help="import a PX4 ULog (.ulg)")
     p.add_argument("file", help="PX4 ULog file")
     p.add_argument("-o", "--output", required=True, help="flight log to write (.mcap)")
-    p.add_argument("--platform", default="tp2", choices=sorted(PLATFORM_ACTUATORS))
+    p.add_argument("--platform", default="tp2", help=PLATFORM_HELP)
     p.add_argument(
         "--map",
         action="append",
@@ -141,8 +134,7 @@ def run(args: argparse.Namespace) -> int:
             args.file, args.output, args.platform, tuple(args.map), tuple(args.outage)
         )
     except DataImportError as exc:
-        print(f"error: {exc}")
-        return 1
+        return fail(exc)
     print(summary.format(info.t0_ns))
     print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")
     return 0

@@ -26,6 +26,7 @@ from vdm_estimator.importers.ulog_select import (
     choose_baro,
     choose_gps,
 )
+from vdm_estimator.sensor_sigma import NO_SIGMA
 
 LEAP_S = 18  # GPS - UTC since 2017
 GPS_EPOCH_UNIX_S = 315_964_800
@@ -125,7 +126,7 @@ def airspeed(tab: Table, name: str, clock: ClockMap) -> Out:
     tas = _field(tab, ("true_airspeed_m_s",), name)[1]
     for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), tas.tolist(), strict=True):
         if np.isfinite(v) and v >= 0:
-            yield keys.AIRSPEED, m.Airspeed(ti, "px4", v, 0.5), ti
+            yield keys.AIRSPEED, m.Airspeed(ti, "px4", v, NO_SIGMA), ti
 
 
 def baro(tab: Table, name: str, clock: ClockMap) -> Out:
@@ -133,7 +134,7 @@ def baro(tab: Table, name: str, clock: ClockMap) -> Out:
     alt = _field(tab, ("baro_alt_meter",), name)[1]
     for ti, v in zip(clock.gps_ns_of(tab["timestamp"]).tolist(), alt.tolist(), strict=True):
         if np.isfinite(v):
-            yield keys.BARO, m.Baro(ti, "px4", v, 1.0), ti
+            yield keys.BARO, m.Baro(ti, "px4", v, NO_SIGMA), ti
 
 
 def commands(u_t_us: np.ndarray, u: np.ndarray, clock: ClockMap) -> Out:

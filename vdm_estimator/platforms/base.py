@@ -15,7 +15,7 @@ from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.model import Arr
 from vdm_estimator.layout import Model, load_model
 from vdm_estimator.platforms.fastmath import retract_inplace
-from vdm_estimator.platforms.tuning import Tuning, load_tuning
+from vdm_estimator.tuning import Tuning
 
 GenFn = Callable[[Arr, Arr, Arr, Arr], None]
 
@@ -50,7 +50,7 @@ class VdmPlatform:
         self.n_x, self.n_dx = model.layout.n_x, model.layout.n_dx
         self.n_w, self.n_u = model.n_w, len(model.u_names)
         self.p = cfg.param_vector(model.p_names, overrides)
-        self.tuning: Tuning = load_tuning(str(cfg.path))
+        self.tuning: Tuning = cfg.tuning
         self.qc = self._qc()
         #: Qc while coasting (no GNSS aiding): horizontal wind drive ``coast_sigma``, never more
         #: than the aided drive (a random-walk wind keeps its own, smaller, noise)

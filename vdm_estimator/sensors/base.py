@@ -16,6 +16,7 @@ from vdm_estimator.config import SensorConfig
 from vdm_estimator.core.manager import StreamSpec
 from vdm_estimator.core.model import Arr, PlatformModel
 from vdm_estimator.platforms.base import GenFn, VdmPlatform
+from vdm_estimator.sensor_sigma import sigma_or
 
 
 def _noop(x: Arr, u: Arr, p: Arr, out: Arr) -> None:
@@ -87,7 +88,7 @@ def _bad(name: str, key: str, n: int) -> Arr:
 
 
 def diag_or(config_sigma: Arr, msg_sigma: tuple[float, ...] | float) -> Arr:
-    """Covariance diag from the message's 1-sigma where positive, else the configured one."""
-    ms = np.broadcast_to(np.asarray(msg_sigma, dtype=np.float64), config_sigma.shape)
-    s = np.where(ms > 0.0, ms, config_sigma)
+    """Covariance diag from the message's 1-sigma where positive, else the configured one
+    (the rule of :mod:`vdm_estimator.sensor_sigma`)."""
+    s = sigma_or(msg_sigma, config_sigma)
     return np.diag(s * s)
