@@ -22,6 +22,7 @@ import numpy.typing as npt
 from shared import keys
 from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSample, Message
 from vdm_estimator.config import PlatformConfig, load_platform_config
+from vdm_estimator.config_model import check_model
 from vdm_estimator.core.manager import ResourceManager
 from vdm_estimator.core.model import Arr
 from vdm_estimator.core.timers import TimerStats
@@ -288,7 +289,7 @@ def run(args: argparse.Namespace) -> int:
     from vdm_estimator.solution_io import write_solution
 
     try:
-        cfg = load_platform_config(args.config)
+        cfg = check_model(load_platform_config(args.config))
         flight = read_flight(args.flight)
     except (ConfigError, FlightLogError) as exc:
         print(f"error: {exc}")

@@ -37,4 +37,7 @@ def test_coef_columns_follow_the_model_not_the_yaml(tmp_path: Path) -> None:
     prior = {c.name: c.value for c in cfg.coefficients}
     want = np.array([prior[n] for n in cols])
     sigma = np.array([next(c.sigma for c in cfg.coefficients if c.name == n) for n in cols])
-    assert np.all(np.abs(first - want) < 0.2 * sigma), (first - want) / sigma  # one epoch in
+    # one epoch in, every column still near its own prior (a column of another coefficient would
+    # be many sigmas off); 0.5 sigma: the tp2 config's pitot is disabled, so the hand-over wind
+    # is not initialised from it and the first updates move the coefficients up to 0.23 sigma (0.19 with it)
+    assert np.all(np.abs(first - want) < 0.5 * sigma), (first - want) / sigma
