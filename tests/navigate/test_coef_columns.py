@@ -39,5 +39,5 @@ def test_coef_columns_follow_the_model_not_the_yaml(tmp_path: Path) -> None:
     sigma = np.array([next(c.sigma for c in cfg.coefficients if c.name == n) for n in cols])
     # one epoch in, every column still near its own prior (a column of another coefficient would
     # be many sigmas off); 0.5 sigma: the tp2 config's pitot is disabled, so the hand-over wind
-    # is not initialised from it and the first updates move the coefficients up to 0.23 sigma (0.19 with it)
+    # is not initialised from it, and the first updates move the coefficients up to 0.23 sigma
     assert np.all(np.abs(first - want) < 0.5 * sigma), (first - want) / sigma
