@@ -75,8 +75,6 @@ sensors:
     period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
     wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}
     gate: {value: 0.9999, unit: "-", min: 0.5, max: 1, description: "chi-square gate probability", source: "chosen"}
-    bias_f_sigma0: {value: 0.01, unit: m/s^2, min: 0, max: 10, description: "initial accelerometer bias sigma when not given by the initialiser", source: "STIM318 class"}
-    bias_w_sigma0: {value: 1.0e-4, unit: rad/s, min: 0, max: 1, description: "initial gyro bias sigma when not given by the initialiser", source: "STIM318 class"}
     accel_full_scale: {value: 98.0665, unit: m/s^2, min: 1, max: 10000, description: "accelerometer measuring range per axis: a larger sample is rejected at decode (shared/limits.py)", source: "STIM318 10 g version"}
     gyro_full_scale: {value: 6.9813, unit: rad/s, min: 0.1, max: 100, description: "gyro measuring range per axis: a larger sample is rejected at decode", source: "STIM318 400 deg/s"}
   gnss_pos:
@@ -122,7 +120,7 @@ filter:
     coef_rel: {value: 1.0e-4, unit: 1/sqrt(s), min: 0, max: 1, description: "coefficient random walk, relative to each coefficient's a-priori sigma", source: "tuned"}
     bias_f: {value: 1.0e-4, unit: m/s^2/sqrt(s), min: 0, max: 1, description: "accelerometer bias random walk", source: "STIM318 class"}
     bias_w: {value: 1.0e-6, unit: rad/s/sqrt(s), min: 0, max: 1, description: "gyro bias random walk", source: "STIM318 class"}
-  # Wind model (read by vdm_estimator/platforms/tuning.py; docs/estimator.md "Wind model").
+  # Wind model (read by vdm_estimator/tuning.py; docs/estimator.md "Wind model").
   wind_model:
     horizontal_sigma: {value: 0.8, unit: m/s, min: 0, max: 20, description: "horizontal gust 1-sigma of the Gauss-Markov wind about the tracked mean", source: "as tp2 (delta 72 -> 66 m with coast_sigma 0.4; docs/estimator.md round 3)"}
     horizontal_tau_s: {value: 8.0, unit: s, min: 0, max: 1000, description: "horizontal gust time constant (0: random walk process_noise.wind)", source: "Dryden L_u / V"}

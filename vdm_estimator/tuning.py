@@ -1,9 +1,9 @@
 """Estimator tuning keys beyond :class:`~vdm_estimator.config.FilterConfig` (``docs/estimator.md``).
 
-The typed loader (``vdm_estimator/config.py``, not owned by the estimator) ignores keys it does
-not know, so these optional keys live in the platform YAML's ``filter:`` section and are read
-here, with the same ``{value, unit, description}`` leaf convention and the defaults below when a
-key is absent:
+Optional keys of the platform YAML's ``filter:`` section, read by the one typed loader
+(:func:`vdm_estimator.config.load_platform_config`, which rejects unknown keys and units) into
+``PlatformConfig.tuning``, with the ``{value, unit, description}`` leaf convention and the
+defaults below when a key is absent:
 
 - ``filter.wind_model.vertical_sigma`` [m/s], ``filter.wind_model.vertical_tau_s`` [s]: the
   vertical wind is a first-order Gauss-Markov process about zero (stationary 1-sigma and time
@@ -32,14 +32,9 @@ key is absent:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
-from functools import lru_cache
-from pathlib import Path
-from typing import Any
 
-import yaml
-
+from vdm_estimator.config_reader import Reader
 from vdm_estimator.core.health import HealthLimits
 
 
@@ -106,57 +101,51 @@ class Tuning:
     health: HealthLimits = HealthLimits()
 
 
-def _leaf(node: dict[str, Any], key: str, default: float, where: str) -> float:
-    if key not in node:
+#: unit of each ``filter.health`` key (the :class:`HealthLimits` fields)
+HEALTH_UNITS: dict[str, str] = {
+    "airspeed_min": "m/s", "airspeed_max": "m/s", "alpha_max": "rad", "beta_max": "rad",
+    "rate_max": "rad/s", "coef_sigmas": "-", "imu_nis_max": "-", "imu_reject_max": "-",
+    "window_s": "s", "bound_m": "m", "bound_speed": "m/s", "reset_after_s": "s", "every": "-",
+}  # fmt: skip
+
+
+def _opt(r: Reader, key: str, unit: str, default: float, nonneg: bool = True) -> float:
+    if not r.has(key):
         return default
-    leaf = node[key]
-    v = leaf.get("value") if isinstance(leaf, dict) else None
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise ValueError(f"{where}.{key}: expected a mapping with a finite numeric 'value'")
-    return float(v)
+    v = r.number(key, unit)
+    if nonneg and v < 0:
+        raise r.err(key, f"must be >= 0, got {v}")
+    return v
 
 
-@lru_cache(maxsize=16)
-def load_tuning(path: str) -> Tuning:
-    """Optional tuning keys of the platform YAML at ``path`` (defaults where absent)."""
-    p = Path(path)
-    if not p.is_file():
-        return Tuning()
-    doc = yaml.safe_load(p.read_text()) or {}
-    filt = doc.get("filter") or {}
-    wm = filt.get("wind_model") or {}
-    rc = filt.get("recovery") or {}
-    ini = filt.get("init") or {}
-    d_w, d_r = WindModel(), RecoveryPolicy()
+def parse_tuning(r: Reader) -> Tuning:
+    """The optional tuning keys below ``filter`` (defaults where absent; a ``*_tau_s`` may be
+    <= 0, every other value must be >= 0)."""
+    d = WindModel()
+    wm = "filter.wind_model"
     wind = WindModel(
-        _leaf(wm, "vertical_sigma", d_w.vertical_sigma, f"{path}: filter.wind_model"),
-        _leaf(wm, "vertical_tau_s", d_w.vertical_tau_s, f"{path}: filter.wind_model"),
-        _leaf(wm, "horizontal_sigma", d_w.horizontal_sigma, f"{path}: filter.wind_model"),
-        _leaf(wm, "horizontal_tau_s", d_w.horizontal_tau_s, f"{path}: filter.wind_model"),
-        _leaf(wm, "mean_sigma", d_w.mean_sigma, f"{path}: filter.wind_model"),
-        _leaf(wm, "coast_sigma", d_w.coast_sigma, f"{path}: filter.wind_model"),
-        _leaf(wm, "coast_after_s", d_w.coast_after_s, f"{path}: filter.wind_model"),
+        vertical_sigma=_opt(r, f"{wm}.vertical_sigma", "m/s", d.vertical_sigma),
+        vertical_tau_s=_opt(r, f"{wm}.vertical_tau_s", "s", d.vertical_tau_s, False),
+        horizontal_sigma=_opt(r, f"{wm}.horizontal_sigma", "m/s", d.horizontal_sigma),
+        horizontal_tau_s=_opt(r, f"{wm}.horizontal_tau_s", "s", d.horizontal_tau_s, False),
+        mean_sigma=_opt(r, f"{wm}.mean_sigma", "m/s/sqrt(s)", d.mean_sigma),
+        coast_sigma=_opt(r, f"{wm}.coast_sigma", "m/s/sqrt(s)", d.coast_sigma),
+        coast_after_s=_opt(r, f"{wm}.coast_after_s", "s", d.coast_after_s),
     )
-    rec = RecoveryPolicy(_leaf(rc, "after_s", d_r.after_s, f"{path}: filter.recovery"))
-    if wind.vertical_sigma < 0:
-        raise ValueError(f"{path}: filter.wind_model.vertical_sigma must be >= 0")
-    caps = InitCaps(_leaf(ini, "bias_w_sigma_max", 0.0, f"{path}: filter.init"))
-    if caps.bias_w_sigma_max < 0:
-        raise ValueError(f"{path}: filter.init.bias_w_sigma_max must be >= 0")
-    cm = filt.get("coefficient_model") or {}
-    coef = CoefficientModel(_leaf(cm, "tau_s", 0.0, f"{path}: filter.coefficient_model"))
-    return Tuning(
-        wind, rec, caps, coef, _health(filt.get("health") or {}, f"{path}: filter.health")
-    )
+    rec = RecoveryPolicy(_opt(r, "filter.recovery.after_s", "s", RecoveryPolicy().after_s, False))
+    caps = InitCaps(_opt(r, "filter.init.bias_w_sigma_max", "rad/s", 0.0))
+    coef = CoefficientModel(_opt(r, "filter.coefficient_model.tau_s", "s", 0.0, False))
+    return Tuning(wind, rec, caps, coef, _health(r))
 
 
-def _health(node: dict[str, Any], where: str) -> HealthLimits:
+def _health(r: Reader) -> HealthLimits:
     """``filter.health`` leaves over the :class:`HealthLimits` defaults (``every`` an integer)."""
     d = HealthLimits()
-    vals: dict[str, Any] = {}
+    vals: dict[str, float | int] = {}
     for f in fields(HealthLimits):
-        v = _leaf(node, f.name, float(getattr(d, f.name)), where)
-        if v < 0:
-            raise ValueError(f"{where}.{f.name}: must be >= 0, got {v}")
+        unit = HEALTH_UNITS.get(f.name)
+        if unit is None:  # a new limit without a unit here: read it only as dimensionless
+            unit = "-"
+        v = _opt(r, f"filter.health.{f.name}", unit, float(getattr(d, f.name)))
         vals[f.name] = max(1, int(v)) if f.name == "every" else v
-    return HealthLimits(**vals)
+    return HealthLimits(**vals)  # type: ignore[arg-type]
