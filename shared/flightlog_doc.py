@@ -61,6 +61,9 @@ FIELD_DOCS: dict[str, dict[str, str]] = {
         "wind_n": "wind estimate NED [m/s]",
         "n_state": "error-state dimension",
         "mode": "filter mode name",
+        "health": "VDM integrity flags (bits of vdm_estimator.core.health.FLAGS; 0 healthy)",
+        "coasting": "no GNSS accepted for coast_after_s",
+        "health_resets": "health resets of the VDM so far",
     },
     "gnss_outage": {
         "active": "withhold GNSS (true) or resume (false)",

@@ -12,9 +12,16 @@ from vdm_estimator import navigate
 from vdm_estimator.navigate import N_PAD_DX, N_PAD_X, _Recorder
 
 
-def _rm(t_ns: int, n: int, value: float) -> Any:
-    ekf = SimpleNamespace(x=np.full(n, value), P=np.diag(np.full(n - 1, 2.0 * value)))
-    return SimpleNamespace(ekf=ekf, t_ns=t_ns)
+def _rm(t_ns: int, n: int, value: float, period_ns: int = 100) -> Any:
+    ekf = SimpleNamespace(
+        x=np.full(n, value), P=np.diag(np.full(n - 1, 2.0 * value)), coasting=False
+    )
+    return SimpleNamespace(ekf=ekf, t_ns=t_ns, t0_ns=0, period_ns=period_ns, health_status=None)
+
+
+def _arrays(rec: _Recorder) -> tuple[Any, Any, Any, Any]:
+    x, pd, cols = rec.arrays()
+    return x, pd, cols[:, 0], cols[:, 1]
 
 
 def test_rows_in_epoch_order_replays_overwrite_and_shrink_clears_tail() -> None:
@@ -24,7 +31,7 @@ def test_rows_in_epoch_order_replays_overwrite_and_shrink_clears_tail() -> None:
         rec.on_epoch(k, _rm(100 * k, 6, float(k)), False)
     for k in (3, 4, 5):
         rec.on_epoch(k, _rm(100 * k, 4, -float(k)), True)
-    x, pd, t_ns, n_state = rec.arrays()
+    x, pd, t_ns, n_state = _arrays(rec)
     # Then there is one row per epoch, in order, holding the last recording
     assert t_ns.tolist() == [100, 200, 300, 400, 500]
     assert n_state.tolist() == [6, 6, 4, 4, 4]
@@ -40,15 +47,28 @@ def test_blocks_grow_and_unrecorded_epochs_are_skipped(monkeypatch: Any) -> None
     monkeypatch.setattr(navigate, "_BLOCK", 4)
     rec = _Recorder()
     for k in (2, 9, 10, 17):
-        rec.on_epoch(k, _rm(k, 3, float(k)), False)
-    x, _, t_ns, n_state = rec.arrays()
+        rec.on_epoch(k, _rm(k, 3, float(k), period_ns=1), False)
+    x, _, t_ns, n_state = _arrays(rec)
     # Then only the recorded epochs come out, in epoch order
     assert t_ns.tolist() == [2, 9, 10, 17]
     assert n_state.tolist() == [3, 3, 3, 3]
     assert x[:, 0].tolist() == [2.0, 9.0, 10.0, 17.0]
-    assert len(rec.blocks) == 5
+    assert len(rec.blocks) == 5  # rows indexed by time from the first filter's epoch 0
+
+
+def test_a_new_filter_after_a_reset_continues_the_epoch_index() -> None:
+    # Given epochs of a first filter, then a reset filter whose epoch 0 is later in time
+    rec = _Recorder()
+    for k in range(1, 4):
+        rec.on_epoch(k, _rm(100 * k, 5, 1.0), False)
+    for k in range(0, 3):
+        rec.on_epoch(k, _rm(500 + 100 * k, 5, 2.0), False)
+    x, _, t_ns, _ = _arrays(rec)
+    # Then the rows follow the time, not the filter's own epoch numbers
+    assert t_ns.tolist() == [100, 200, 300, 500, 600, 700]
+    assert x[:, 0].tolist() == [1.0, 1.0, 1.0, 2.0, 2.0, 2.0]
 
 
 def test_empty_recorder() -> None:
-    x, pd, t_ns, n_state = _Recorder().arrays()
+    x, pd, t_ns, n_state = _arrays(_Recorder())
     assert x.shape == (0, N_PAD_X) and pd.shape == (0, N_PAD_DX) and t_ns.size == n_state.size == 0
