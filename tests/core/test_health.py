@@ -59,8 +59,9 @@ def test_plausible_state_is_healthy_and_each_check_flags() -> None:
     x2 = x.copy()
     c = pl.layout.sx("coef")
     x2[c.start] += 50 * max(c_.sigma for c_ in pl.cfg.coefficients)
-    mon = hm.HealthMonitor(hm.HealthLimits(every=1), pl)
-    assert mon.check(0, x2, False).flags & hm.COEFFICIENTS
+    mon = hm.HealthMonitor(hm.HealthLimits(every=1, reset_after_s=0.0), pl)
+    st = mon.check(0, x2, False)
+    assert st.flags & hm.COEFFICIENTS and not st.reset_requested  # advisory only
     # A fired numerical guard asks for a reset at once
     st = hm.HealthMonitor(hm.HealthLimits(), pl).check(0, x, True)
     assert st.flags & hm.NUMERIC and st.reset_requested

@@ -139,7 +139,16 @@ def test_evaluate_json_shape_and_table(tmp_path: Path) -> None:
     o = res["outages"][0]
     assert set(o) == {"start_s", "duration_s", "methods"}
     assert set(o["methods"]) == {"vdm", "ins", "wind_floor", "wind_hold"}
-    assert set(o["methods"]["vdm"]) == {"rms_h_m", "max_h_m", "end_h_m", "rms_v_m", "reconverge_s"}
+    assert set(o["methods"]["vdm"]) == {
+        "rms_h_m",
+        "max_h_m",
+        "end_h_m",
+        "rms_v_m",
+        "reconverge_s",
+        "diverged",
+        "nees_pos_h",
+        "nees_vel_h",
+    }
     assert o["methods"]["ins"]["rms_h_m"] > 9 * o["methods"]["vdm"]["rms_h_m"]
     table = markdown_table(res)
     assert "inertial coasting" in table and "wind floor" in table
@@ -185,3 +194,34 @@ def test_bad_solution_files(tmp_path: Path) -> None:
         sol.add("vdm", t_ns=np.arange(3))
     with pytest.raises(SolutionError, match="rows"):
         sol.add("vdm", t_ns=np.arange(3), lla=np.zeros((2, 3)))
+
+
+def test_outage_is_half_open_and_nees_of_an_honest_and_an_overconfident_sigma() -> None:
+    # Given a solution whose error jumps to 100 m exactly at the outage end (the first returning
+    # fix), and 3 m North / 4 m East inside, with a 1-sigma of 3/4 m (honest) or 0.3/0.4 m
+    ref = _line(200.0)
+    t_a, t_b = T0 + 50 * NS, T0 + 100 * NS
+    t = ref.t_ns
+    off = np.zeros((len(t), 3))
+    off[(t >= t_a) & (t < t_b)] = [3.0, 4.0, 0.0]
+    off[t == t_b] = [100.0, 0.0, 0.0]
+    sol = _shifted(ref, "vdm", off)
+    for scale, want in ((1.0, 1.0), (0.1, 100.0)):
+        sig = np.tile([3.0 * scale, 4.0 * scale, 1.0], (len(t), 1))
+        s2 = Trajectory("vdm", sol.t_ns, sol.lla, ref.v_n, sigma_pos=sig, sigma_vel=sig)
+        m = outage_metrics(s2, ref, t_a, t_b)
+        # Then the end error is the last withheld sample's (5 m), not the returning fix's
+        assert m.end_h_m == pytest.approx(5.0, abs=1e-3)
+        assert m.max_h_m == pytest.approx(5.0, abs=1e-3)
+        # And the NEES per dof is 1 for the honest sigma, 100 for the overconfident one
+        assert m.nees_pos_h == pytest.approx(want, rel=1e-3)
+        assert not m.diverged
+
+
+def test_a_diverged_solution_has_no_reconvergence_time() -> None:
+    ref = _line(200.0)
+    t_a, t_b = T0 + 50 * NS, T0 + 100 * NS
+    off = np.zeros((len(ref.t_ns), 3))
+    off[(ref.t_ns >= t_a) & (ref.t_ns < t_b), 0] = 2.0e4  # 20 km inside the outage
+    m = outage_metrics(_shifted(ref, "vdm", off), ref, t_a, t_b)
+    assert m.diverged and m.reconverge_s is None

@@ -52,8 +52,11 @@ FLAGS = {
     "runaway": RUNAWAY,
     "aiding_innovation": AIDING_INNOVATION,
 }
-#: flags that count toward a reset (a faulty aiding sensor is reported, not reset for)
-RESET_FLAGS = sum(FLAGS.values()) & ~AIDING_INNOVATION
+#: flags that count toward a reset; advisory: a faulty aiding sensor, and coefficients far from
+#: their priors (measured: a reset for it on rtf15 before the outage threw away 220 s of
+#: calibration, 394 -> 655 m; the run-away, bound and innovation checks catch a diverging model)
+ADVISORY = AIDING_INNOVATION | COEFFICIENTS
+RESET_FLAGS = sum(FLAGS.values()) & ~ADVISORY
 #: complementary sensors whose innovations are watched (GNSS innovations after an outage are
 #: expected to be large: the recovery policy handles those)
 AIDING = ("airspeed", "baro", "rpm")
