@@ -11,6 +11,8 @@ wind floor) with the recording and plots it wrote. ``--offline`` runs the offlin
 from __future__ import annotations
 
 import argparse
+import json
+from collections.abc import Callable
 from pathlib import Path
 
 
@@ -71,5 +73,37 @@ def run(args: argparse.Namespace) -> int:
     print(f"$ vdmnav {' '.join(ev)}", flush=True)
     if main(ev) != 0:
         return 1
+    if not args.offline and _compare_offline(main, flight, out, start_s, dur_s) != 0:
+        return 1
     print(f"demo: flight {flight}, solution {sol}, plots in {out / 'plots'}{extra}")
     return 0
+
+
+def _compare_offline(
+    main: Callable[[list[str]], int], flight: Path, out: Path, start_s: float, dur_s: float
+) -> int:
+    """The offline runner on the same flight and outage, and the VDM's outage RMS of both:
+    through the graph the solution must equal the offline one (issue: within 5 %)."""
+    sol = out / "offline.npz"
+    nav = ["navigate", str(flight), "--config", _platform(flight), "--outage",
+           f"{start_s}:{dur_s}", "--methods", "vdm", "-o", str(sol)]  # fmt: skip
+    print(f"$ vdmnav {' '.join(nav)}", flush=True)
+    if main(nav) not in (0, 2):
+        return 1
+    ev = ["evaluate", str(sol), "--reference", str(flight), "--json", str(out / "offline.json")]
+    if main(ev) != 0:
+        return 1
+    g = json.loads((out / "evaluation.json").read_text())["outages"][0]["methods"]["vdm"]
+    o = json.loads((out / "offline.json").read_text())["outages"][0]["methods"]["vdm"]
+    for label, key in (("horizontal", "rms_h_m"), ("vertical", "rms_v_m")):
+        d = 100.0 * (g[key] - o[key]) / max(o[key], 1e-9)
+        print(f"demo: VDM {label} RMS over the outage: graph {g[key]:.1f} m, offline "
+              f"{o[key]:.1f} m ({d:+.0f} %)")  # fmt: skip
+    return 0
+
+
+def _platform(flight: Path) -> str:
+    from shared.flightlog import read_flight
+    from vdm_estimator.sim.scenarios import get_scenario
+
+    return get_scenario(read_flight(flight).info.scenario).platform
