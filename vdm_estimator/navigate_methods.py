@@ -22,7 +22,7 @@ from shared import keys
 from shared.flightlog import FlightLog
 from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample
 from vdm_estimator.config import PlatformConfig
-from vdm_estimator.core.health import FLAGS, flag_names
+from vdm_estimator.core.health import FLAGS, RESET_FLAGS, flag_names
 from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_reckoning
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
 from vdm_estimator.navigate import run_navigation
@@ -93,13 +93,16 @@ def vdm_arrays(raw: dict[str, Any], platform: str) -> dict[str, np.ndarray]:
 
 def health_summary(raw: dict[str, Any]) -> dict[str, Any]:
     """Integrity of one VDM run (``core/health.py``): health resets (time, flags), the fraction
-    of epochs flagged unhealthy, and per flag the fraction of epochs it was set."""
+    of epochs flagged unhealthy (a non-advisory flag set), and per flag the fraction of epochs
+    it was set."""
     flags = np.asarray(raw.get("health", np.zeros(0)), dtype=np.int64)
     n = max(len(flags), 1)
     resets = np.asarray(raw.get("health_resets", np.zeros((0, 2))), dtype=np.int64)
     return {
         "epochs": int(len(flags)),
-        "unhealthy_fraction": float(np.count_nonzero(flags) / n),
+        # advisory flags (coefficients far from their priors, a faulty aiding sensor) are
+        # reported per flag but do not make an epoch unhealthy
+        "unhealthy_fraction": float(np.count_nonzero(flags & RESET_FLAGS) / n),
         "flags": {k: float(np.count_nonzero(flags & b) / n) for k, b in FLAGS.items()},
         "resets": [[int(t), flag_names(int(f))] for t, f in resets],
         "guard_resets": int(raw.get("n_resets", 0)),
