@@ -148,7 +148,7 @@ filter:
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
   # Coefficient dynamics (vdm_estimator/tuning.py CoefficientModel; docs/estimator.md round 5).
   coefficient_model:
-    tau_s: {value: 600.0, unit: s, min: 0, max: 1000000, description: "Gauss-Markov time constant of the coefficients toward their priors (0: random walk coef_rel); held and considered (Schmidt) while coasting", source: "chosen: the paper's 10-min calibration window"}
+    tau_s: {value: 0.0, unit: s, min: 0, max: 1000000, description: "Gauss-Markov time constant of the coefficients toward their priors (0: random walk coef_rel); held and considered (Schmidt) while coasting either way", source: "measured (docs/estimator.md round 5): 600 s gave rtf15 seeds 0/1 549/570 m and off13 97 m against 473/456 and 86 m with the random walk (its drive 2 sigma0^2/tau is ~600x the random walk)"}
   recovery:
     after_s: {value: 5.0, unit: s, min: 0, max: 600, description: "consecutive GNSS gate rejections this long -> reset the observed block and force-fuse (0: off)", source: "chosen, PX4-style reset"}
   init:
