@@ -61,7 +61,8 @@ class Recovery:
     """Gate-rejection recovery (``docs/estimator.md``): once a stream in ``blocks`` has had every
     sample rejected for ``after_s`` [s], its error-state blocks ``blocks[name]`` are decorrelated
     and inflated to the innovation (:meth:`EKF.inflate_for`) and the sample is fused with the
-    gate off (counted ``recovered``)."""
+    gate off (counted ``recovered``); ``after_s <= 0`` disables that. The streams of ``blocks``
+    are the aiding ones: none accepted for ``coast_after_s`` [s] and the EKF is coasting."""
 
     after_s: float
     blocks: dict[str, tuple[str, ...]]
@@ -129,7 +130,9 @@ class ResourceManager:
         self.recovery = recovery
         self.health = health
         self._n_guard = ekf.n_resets
-        self._recover_ns = -1 if recovery is None else round(recovery.after_s * 1e9)
+        self._recover_ns = (
+            -1 if recovery is None or recovery.after_s <= 0 else round(recovery.after_s * 1e9)
+        )
         self._coast_ns = -1 if recovery is None else round(recovery.coast_after_s * 1e9)
         self._last_aid_ns = self.t0_ns
         self.lock = threading.RLock()

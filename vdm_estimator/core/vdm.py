@@ -40,11 +40,26 @@ def make_reducer(full: VdmPlatform) -> SwitchFactory:
     xr[warm.layout.sx("quat")] = [1.0, 0.0, 0.0, 0.0]
     out = np.zeros(warm.n_x)
     warm.retract(xr, np.zeros(warm.n_dx), out)
+    warm_up(warm, xr)
 
     def factory(x: Arr) -> tuple[PlatformModel, Converter]:
         return reduce_platform(full, x, model)
 
     return factory
+
+
+def warm_up(platform: VdmPlatform, x: Arr) -> None:
+    """Call every generated function of ``platform`` once (numba compiles or loads it now), so
+    the first epoch after a switch or a hand-over does not pay for it (it took 67 ms)."""
+    u = np.zeros(platform.n_u)
+    platform.f(x, u, np.zeros(platform.n_x))
+    platform.F(x, u, np.zeros((platform.n_dx, platform.n_dx)))
+    platform.G(x, u, np.zeros((platform.n_dx, platform.n_w)))
+    m = platform.model
+    for name, h in m.h.items():
+        dim = m.sensor_dims[name]
+        h(x, u, platform.p, np.zeros(dim))
+        m.H[name](x, u, platform.p, np.zeros((dim, platform.n_dx)))
 
 
 def build_vdm(
@@ -64,17 +79,15 @@ def build_vdm(
     """
     full = load_platform(cfg, reduced=False)
     x0, P0 = initial_state(full, nav, u0, omega_b, tas)
+    warm_up(full, x0)
     f = cfg.filter
     sens = build_sensors(cfg, sensors)
-    after_s = full.tuning.recovery.after_s
-    recovery = (
-        Recovery(
-            after_s,
-            {"gnss_pos": ("pos",), "gnss_vel": ("vel",)},
-            full.tuning.wind.coast_after_s,
-        )
-        if after_s > 0
-        else None
+    # the aiding streams and the coasting rule always; the forced re-fusion only if after_s > 0
+    # (recovery.after_s 0 used to disable coasting detection with it)
+    recovery = Recovery(
+        full.tuning.recovery.after_s,
+        {"gnss_pos": ("pos",), "gnss_vel": ("vel",)},
+        full.tuning.wind.coast_after_s,
     )
     rm = ResourceManager(
         EKF(full, x0, P0),
