@@ -15,7 +15,15 @@ YAML layout (all keys optional)::
       listen: [tcp/127.0.0.1:0]
       connect: [tcp/127.0.0.1:7447]
       multicast_scouting: false
+      tls: {dir: /etc/vdmnav/certs, identity: ingest}   # mutual TLS (below)
       cfg: {"transport/shared_memory/enabled": "false"}   # raw json5 inserts
+
+TLS (``--tls DIR --identity NAME``, certificates made by ``vdmnav certs DIR``): the session
+trusts only ``DIR/ca.pem``, presents ``DIR/NAME.pem`` / ``DIR/NAME.key`` when it connects (and
+when it listens on a ``tls/`` endpoint) and requires the other side's certificate (mTLS). The
+onboard router's access control knows each session by that certificate's common name, ``NAME``
+(``deploy/zenoh/onboard-router.json5``). Connect to ``tls/localhost:PORT`` (the router's
+certificate names ``localhost``, ``127.0.0.1`` and the hosts given to ``vdmnav certs --host``).
 """
 
 from __future__ import annotations
@@ -52,6 +60,8 @@ class ZenohSettings:
     multicast_scouting: bool = False
     extra: tuple[tuple[str, str], ...] = field(default_factory=tuple)
     file: str | None = None  # a zenoh json5 config file used as the base
+    tls_dir: str | None = None  # certificate directory (``vdmnav certs``): mutual TLS on
+    identity: str | None = None  # certificate name in ``tls_dir`` (the ACL's common name)
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -59,6 +69,8 @@ class ZenohSettings:
         for ep in (*self.listen, *self.connect):
             if "/" not in ep:
                 raise ZenohSettingsError(f"zenoh endpoint {ep!r} must look like tcp/HOST:PORT")
+        if (self.tls_dir is None) != (self.identity is None):
+            raise ZenohSettingsError("zenoh TLS needs both a certificate directory and an identity")
 
     def to_config(self) -> zenoh.Config:
         """Build a :class:`zenoh.Config` from these settings."""
@@ -77,12 +89,38 @@ class ZenohSettings:
             cfg.insert_json5("connect/endpoints", json.dumps(list(self.connect)))
         if base is None or self.multicast_scouting != base.multicast_scouting:
             cfg.insert_json5("scouting/multicast/enabled", json.dumps(self.multicast_scouting))
+        if self.tls_dir is not None and self.identity is not None:
+            cfg.insert_json5(
+                "transport/link/tls", json.dumps(tls_block(self.tls_dir, self.identity))
+            )
         for path, value in self.extra:
             try:
                 cfg.insert_json5(path, value)
             except Exception as exc:  # zenoh raises ZError with the parser's text
                 raise ZenohSettingsError(f"zenoh --cfg {path}:{value}: {exc}") from exc
         return cfg
+
+
+def tls_block(directory: str, identity: str) -> dict[str, Any]:
+    """The ``transport/link/tls`` section of a session with identity ``identity`` (mutual TLS,
+    the same certificate for connecting and listening). Raises if a file is missing."""
+    from shared.certs import CertError
+    from shared.certs import identity as cert_paths
+
+    try:
+        ident = cert_paths(directory, identity)
+    except CertError as exc:
+        raise ZenohSettingsError(str(exc)) from exc
+    ca = str(Path(directory) / "ca.pem")
+    return {
+        "root_ca_certificate": ca,
+        "listen_certificate": str(ident.cert),
+        "listen_private_key": str(ident.key),
+        "connect_certificate": str(ident.cert),
+        "connect_private_key": str(ident.key),
+        "enable_mtls": True,
+        "verify_name_on_connect": True,
+    }
 
 
 def _as_endpoints(name: str, value: Any) -> tuple[str, ...]:
@@ -98,7 +136,7 @@ def settings_from_mapping(
 ) -> ZenohSettings:
     """Settings from a ``zenoh:`` YAML mapping, overriding ``base`` (default settings)."""
     s = base or ZenohSettings()
-    unknown = set(data) - {"mode", "listen", "connect", "multicast_scouting", "cfg", "file"}
+    unknown = set(data) - {"mode", "listen", "connect", "multicast_scouting", "cfg", "file", "tls"}
     if unknown:
         raise ZenohSettingsError(f"zenoh: unknown keys {sorted(unknown)}")
     if "file" in data:
@@ -113,6 +151,11 @@ def settings_from_mapping(
         if not isinstance(data["multicast_scouting"], bool):
             raise ZenohSettingsError("zenoh.multicast_scouting: expected true or false")
         s = replace(s, multicast_scouting=data["multicast_scouting"])
+    if "tls" in data:
+        tls = data["tls"]
+        if not isinstance(tls, dict) or set(tls) != {"dir", "identity"}:
+            raise ZenohSettingsError("zenoh.tls: expected a mapping with 'dir' and 'identity'")
+        s = replace(s, tls_dir=str(tls["dir"]), identity=str(tls["identity"]))
     if "cfg" in data:
         cfg = data["cfg"]
         if not isinstance(cfg, dict):
@@ -151,6 +194,8 @@ def add_zenoh_args(parser: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--cfg", action="append", metavar="KEY:VALUE", help="raw zenoh config insert (json5)"
     )
+    g.add_argument("--tls", metavar="DIR", help="mutual TLS with the certificates in DIR")
+    g.add_argument("--identity", metavar="NAME", help="certificate (identity) in the --tls DIR")
 
 
 def settings_from_args(args: argparse.Namespace) -> ZenohSettings:
@@ -168,6 +213,10 @@ def settings_from_args(args: argparse.Namespace) -> ZenohSettings:
         s = replace(s, connect=tuple(args.connect))
     if getattr(args, "multicast_scouting", None):
         s = replace(s, multicast_scouting=args.multicast_scouting == "on")
+    if getattr(args, "tls", None):
+        s = replace(s, tls_dir=args.tls, identity=getattr(args, "identity", None) or s.identity)
+    elif getattr(args, "identity", None):
+        s = replace(s, identity=args.identity)
     for item in getattr(args, "cfg", None) or []:
         path, sep, value = item.partition(":")
         if not sep or not path:

@@ -31,6 +31,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "services.giinav",
     "services.vdm",
     "services.up",
+    "shared.certs",
     "vdm_estimator.giinav.bench",
 )
 

@@ -2,17 +2,27 @@
 
 Opens a session in router mode (listen and connect endpoints from the shared Zenoh arguments
 or a json5 file given with ``--zenoh-config``) and waits for SIGTERM/SIGINT. It has no service
-base: a router only routes."""
+base: a router only routes. When its configuration enables access control (the deployed
+``deploy/zenoh/onboard-router.json5``), it counts what the access control refuses
+(:mod:`services.router.acl_count`) and puts a :class:`~shared.messages.Status` on
+``vdmnav/<vehicle>/status/router`` once a second (counters ``denied``, ``denied_<kind>``,
+``unknown_identity``)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import threading
+from collections.abc import Sequence
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
-from shared.service import install_signal_handlers
+from services.router.acl_count import AclCounter
+from shared import keys
+from shared.messages import Status, encode
+from shared.service import gps_now_ns, install_signal_handlers
 from shared.zenoh_session import add_zenoh_args, open_session, settings_from_args
 
 NAME = "router"
@@ -23,6 +33,7 @@ log = logging.getLogger(__name__)
 def build_parser(p: argparse.ArgumentParser) -> None:
     """Router arguments (the shared Zenoh ones)."""
     add_zenoh_args(p)
+    p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id (status key)")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -44,11 +55,24 @@ def run(args: argparse.Namespace) -> int:
         settings = replace(settings, connect=())
     stop = threading.Event()
     install_signal_handlers(stop)
-    with open_session(settings):
-        log.info("zenoh %s listening on %s", settings.mode, ", ".join(settings.listen))
-        while not stop.wait(0.2):
-            pass
+    conf = settings.to_config()
+    acl = AclCounter() if conf.get_json("access_control/enabled") == "true" else None
+    if acl is not None:
+        acl.start()  # before the session: it owns the core's log from the start
+    status_key = keys.status_key(NAME, getattr(args, "vehicle", keys.DEFAULT_VEHICLE))
+    with open_session(settings) as session:
+        log.info("zenoh %s listening on %s (access control %s)", conf.get_json("mode"),
+                 conf.get_json("listen/endpoints"), "on" if acl else "off")  # fmt: skip
+        while not stop.wait(1.0 if acl else 0.2):
+            if acl is not None:
+                session.put(status_key, encode(acl_status(acl)))
     return 0
+
+
+def acl_status(acl: AclCounter) -> Status:
+    """The router's status: the access-control counters."""
+    counters = {"denied": 0, "unknown_identity": 0, **acl.snapshot()}
+    return Status(t_ns=gps_now_ns(), source=NAME, counters=counters, metrics={})
 
 
 def main() -> int:
@@ -56,3 +80,24 @@ def main() -> int:
     p = argparse.ArgumentParser(prog="python -m services.router")
     build_parser(p)
     return run(p.parse_args())
+
+
+DEPLOYED_CONFIG = Path(__file__).resolve().parents[2] / "deploy" / "zenoh" / "onboard-router.json5"
+
+
+def secure_args(cert_dir: str | Path, endpoints: Sequence[str]) -> list[str]:
+    """Command-line arguments that run the deployed router configuration (TLS and access
+    control as written) with its certificates in ``cert_dir`` and its listeners moved to
+    ``endpoints`` (``tls/127.0.0.1:PORT`` ...): what ``vdmnav up`` and the tests start."""
+    d = Path(cert_dir)
+    tls = {
+        "root_ca_certificate": str(d / "ca.pem"),
+        "listen_certificate": str(d / "router.pem"),
+        "listen_private_key": str(d / "router.key"),
+    }
+    out = ["--zenoh-config", str(DEPLOYED_CONFIG)]
+    for ep in endpoints:
+        out += ["--listen", ep]
+    for k, v in tls.items():
+        out += ["--cfg", f"transport/link/tls/{k}:{json.dumps(v)}"]
+    return out
