@@ -1,12 +1,20 @@
 """``vdmnav up``: the whole service graph on this machine, on loopback.
 
-Starts, as subprocesses, the onboard router (``tcp/127.0.0.1:<port>``), then the recorder,
-GCS bridge (writing an ``.rrd``), time sync, GiiNav and the VDM estimator as peers of it; waits
+Starts, as subprocesses, the onboard router, then the recorder, GCS bridge (writing an
+``.rrd``), time sync, GiiNav and the VDM estimator connected to it; waits
 for their liveliness tokens; then ingest replaying a flight or flying the live simulator
 (``--sim SCENARIO``) at ``--speed``. Ctrl-C / SIGTERM
 stops everything (SIGTERM to each, in reverse start order, router last). With
 ``--exit-after-replay`` it stops by itself once the replay is over and the estimators have
 drained their inboxes.
+
+Security as deployed (default): the router runs ``deploy/zenoh/onboard-router.json5`` (mutual
+TLS, access control by certificate name) with its onboard listener on ``tls/127.0.0.1:<port>``
+and its ground listener on a second loopback port; every service is a Zenoh client of it with
+its own certificate (``--tls DIR --identity NAME``; the GCS bridge and ``up``'s own session are
+the ground station, on the ground listener), so every sample crosses the router's access
+control. Certificates come from ``--certs DIR`` (made there by ``vdmnav certs`` if missing;
+default ``OUT_DIR/certs``). ``--no-tls``: plain TCP on loopback, services as peers (as before).
 """
 
 from __future__ import annotations
@@ -34,6 +42,7 @@ log = logging.getLogger(__name__)
 REPO = Path(__file__).resolve().parents[1]
 #: services started before ingest (their liveliness tokens are awaited)
 PEERS = ("recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
+GROUND = "ground"  # the identity of the ground station (the GCS bridge, up's own session)
 ESTIMATORS = ("giinav", "vdm")
 #: the onboard chain a sample crosses on its way to a solution (``GraphOptions.nice``; the
 #: systemd units give the same processes ``Nice=-10``)
@@ -60,10 +69,17 @@ class GraphOptions:
     sim: str | None = None  # live-simulator scenario ingest flies instead of a replay
     seed: int = 0  # its seed
     duration_s: float | None = None  # its duration [s] (None: the scenario's)
+    tls: bool = True  # mutual TLS + the deployed access control (module docstring)
+    certs: Path | None = None  # certificate directory (None: out_dir / "certs")
+    ground_port: int = 0  # the router's ground-link port (0: a free one)
 
     def __post_init__(self) -> None:
         if (self.flight is None) == (self.sim is None):
             raise ValueError("up: give a flight log to replay or a --sim scenario (one of them)")
+        if self.tls and self.ground_port == 0:
+            self.ground_port = free_port()
+        if self.certs is None:
+            self.certs = self.out_dir / "certs"
 
     def source_args(self) -> list[str]:
         """Ingest's source options: ``--replay FLIGHT`` or ``--sim SCENARIO --seed N``."""
@@ -74,8 +90,37 @@ class GraphOptions:
 
     @property
     def endpoint(self) -> str:
-        """The router's loopback endpoint."""
-        return f"tcp/127.0.0.1:{self.port}"
+        """The router's onboard endpoint (loopback)."""
+        return f"tls/localhost:{self.port}" if self.tls else f"tcp/127.0.0.1:{self.port}"
+
+    @property
+    def ground_endpoint(self) -> str:
+        """Where the ground station connects (the onboard endpoint without TLS)."""
+        return f"tls/localhost:{self.ground_port}" if self.tls else self.endpoint
+
+    def zenoh_args(self, identity: str) -> list[str]:
+        """A service's Zenoh arguments: ``--connect`` and, with TLS, client + certificate."""
+        ep = self.ground_endpoint if identity == GROUND else self.endpoint
+        if not self.tls:
+            return ["--connect", ep]
+        return ["--connect", ep, "--mode", "client", "--tls", str(self.certs),
+                "--identity", identity]  # fmt: skip
+
+    def session_settings(self) -> ZenohSettings:
+        """``up``'s own session (the ground station's identity with TLS)."""
+        if not self.tls:
+            return ZenohSettings(mode="peer", listen=("tcp/127.0.0.1:0",), connect=(self.endpoint,))
+        return ZenohSettings(mode="client", connect=(self.ground_endpoint,),
+                             tls_dir=str(self.certs), identity=GROUND)  # fmt: skip
+
+    def ensure_certs(self) -> None:
+        """Make the certificates (``vdmnav certs``) unless the directory has them all."""
+        from shared.certs import IDENTITIES, make_all
+
+        d = self.certs
+        assert d is not None
+        if self.tls and not all((d / f"{n}.pem").is_file() for n in (*IDENTITIES, "ca")):
+            make_all(d)
 
     @property
     def rrd(self) -> Path:
@@ -97,13 +142,21 @@ def free_port() -> int:
 
 def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:
     """(name, argv) of every process in start order (router first, ingest last)."""
-    py, ep, veh = sys.executable, o.endpoint, ["--vehicle", o.vehicle]
+    from services.router import secure_args
+
+    py, veh = sys.executable, ["--vehicle", o.vehicle]
 
     def svc(name: str, *args: str) -> tuple[str, list[str]]:
-        argv = [py, "-m", f"services.{name}", "--connect", ep, *veh, *args]
+        ident = GROUND if name == "gcs_bridge" else name
+        argv = [py, "-m", f"services.{name}", *o.zenoh_args(ident), *veh, *args]
         return name, argv + o.extra.get(name, [])
 
-    out = [("router", [py, "-m", "services.router", "--listen", ep])]
+    if o.tls:
+        assert o.certs is not None
+        router = secure_args(o.certs, [f"tls/127.0.0.1:{o.port}", f"tls/127.0.0.1:{o.ground_port}"])
+    else:
+        router = ["--listen", o.endpoint]
+    out = [("router", [py, "-m", "services.router", *router, *veh])]
     out.append(svc("recorder", "-o", str(o.record)))
     out.append(svc("gcs_bridge", "--rrd", str(o.rrd)))
     if o.cc == "sync":
@@ -128,15 +181,15 @@ class Graph:
     def start(self, stop: threading.Event | None = None, timeout_s: float = 60.0) -> None:
         """Start the router and peers, wait for their tokens, then start ingest."""
         self.o.out_dir.mkdir(parents=True, exist_ok=True)
+        self.o.ensure_certs()
         cmds = commands(self.o)
         env = dict(os.environ, PYTHONPATH=str(REPO))
-        for name, argv in cmds[:-1]:
+        self._spawn(*cmds[0], env)
+        if not self.o.tls:
+            time.sleep(0.3)  # peers open without the router; give it time to listen
+        self.session = self._open_when_router_up(timeout_s)  # clients need the router up
+        for name, argv in cmds[1:-1]:
             self._spawn(name, argv, env)
-            if name == "router":
-                time.sleep(0.3)
-        settings = ZenohSettings(mode="peer", listen=("tcp/127.0.0.1:0",),
-                                 connect=(self.o.endpoint,))  # fmt: skip
-        self.session = zenoh.open(settings.to_config())
         want = {n for n, _ in cmds[1:-1]}
         end = time.monotonic() + timeout_s
         while (missing := want - self.alive()) and time.monotonic() < end:
@@ -147,6 +200,19 @@ class Graph:
         if missing:
             raise RuntimeError(f"up: services not alive after {timeout_s:.0f} s: {sorted(missing)}")
         self._spawn(*cmds[-1], env)
+
+    def _open_when_router_up(self, timeout_s: float) -> zenoh.Session:
+        conf = self.o.session_settings()
+        end = time.monotonic() + timeout_s
+        while True:
+            try:
+                return zenoh.open(conf.to_config())
+            except zenoh.ZError:
+                self._check_running()
+                if time.monotonic() > end:
+                    raise RuntimeError(f"up: router not reachable at {self.o.ground_endpoint} "
+                                       f"after {timeout_s:.0f} s") from None  # fmt: skip
+                time.sleep(0.1)
 
     def _spawn(self, name: str, argv: list[str], env: dict[str, str]) -> None:
         logf = open(self.o.out_dir / f"{name}.log", "wb")  # noqa: SIM115 (kept for the process)
@@ -255,6 +321,10 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--nice", type=int, default=0,
                    help="niceness of router, ingest, time sync, GiiNav, VDM (e.g. -10; < 0 needs "
                         "root or CAP_SYS_NICE)")  # fmt: skip
+    p.add_argument("--no-tls", action="store_true",
+                   help="plain TCP on loopback, no access control (services as peers)")  # fmt: skip
+    p.add_argument("--certs", type=Path,
+                   help="certificate directory (vdmnav certs; default OUT_DIR/certs)")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -267,7 +337,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
                          args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
-                         sim=args.sim, seed=args.seed, duration_s=args.duration)  # fmt: skip
+                         sim=args.sim, seed=args.seed, duration_s=args.duration,
+                         tls=not args.no_tls, certs=args.certs)  # fmt: skip
     except (ValueError, KeyError) as exc:
         print(f"vdmnav up: {exc}", file=sys.stderr)
         return 2

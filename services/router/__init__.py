@@ -5,7 +5,7 @@ or a json5 file given with ``--zenoh-config``) and waits for SIGTERM/SIGINT. It 
 base: a router only routes. When its configuration enables access control (the deployed
 ``deploy/zenoh/onboard-router.json5``), it counts what the access control refuses
 (:mod:`services.router.acl_count`) and puts a :class:`~shared.messages.Status` on
-``vdmnav/<vehicle>/status/router`` once a second (counters ``denied``, ``denied_<kind>``,
+``vdmnav/<vehicle>/status/router`` once a second and on query (counters ``denied``, ``denied_<kind>``,
 ``unknown_identity``)."""
 
 from __future__ import annotations
@@ -61,6 +61,10 @@ def run(args: argparse.Namespace) -> int:
         acl.start()  # before the session: it owns the core's log from the start
     status_key = keys.status_key(NAME, getattr(args, "vehicle", keys.DEFAULT_VEHICLE))
     with open_session(settings) as session:
+        if acl is not None:
+            _q = session.declare_queryable(
+                status_key, lambda q: q.reply(status_key, encode(acl_status(acl)))
+            )
         log.info("zenoh %s listening on %s (access control %s)", conf.get_json("mode"),
                  conf.get_json("listen/endpoints"), "on" if acl else "off")  # fmt: skip
         while not stop.wait(1.0 if acl else 0.2):

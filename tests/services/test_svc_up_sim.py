@@ -47,9 +47,12 @@ def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
         assert g.wait_replay(stop)
         col.drain()
         st_in = g.status("vdm")
+        st_router = g.status("router")  # TLS + access control as deployed
         codes = g.stop()
     assert all(c == 0 for c in codes.values()), codes
     assert st_in is not None and st_in.counters["published"] > 100
+    assert st_router is not None and st_router.counters["denied"] == 0, st_router
+    assert st_router.counters["unknown_identity"] == 0, st_router
     vdm = col.final_vdm()
     t = np.array([m.t_ns for m in vdm])
     assert len(vdm) > 100 and np.all(np.diff(t) == 10_000_000)
