@@ -5,8 +5,8 @@ or a json5 file given with ``--zenoh-config``) and waits for SIGTERM/SIGINT. It 
 base: a router only routes. When its configuration enables access control (the deployed
 ``deploy/zenoh/onboard-router.json5``), it counts what the access control refuses
 (:mod:`services.router.acl_count`) and puts a :class:`~shared.messages.Status` on
-``vdmnav/<vehicle>/status/router`` once a second and on query (counters ``denied``, ``denied_<kind>``,
-``unknown_identity``)."""
+``vdmnav/<vehicle>/status/router`` once a second and on query (counters ``denied``,
+``denied_<kind>``, ``unknown_identity``)."""
 
 from __future__ import annotations
 
