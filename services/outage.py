@@ -1,7 +1,11 @@
-"""``vdmnav outage start --duration 300`` / ``vdmnav outage stop``: one Zenoh put.
+"""``vdmnav outage start --duration 300`` / ``vdmnav outage stop``: one Zenoh put, answered.
 
 Payload (see ``docs/services.md``): a msgpack :class:`~shared.messages.GnssOutageCommand` on
-``vdmnav/<vehicle>/cmd/gnss_outage``."""
+``vdmnav/<vehicle>/cmd/gnss_outage``; ingest answers it with a
+:class:`~shared.messages.CommandAck` on ``ack/ingest`` (:mod:`shared.commands`), which this
+command waits for (``--ack-timeout``) and prints. Exit 0: accepted; 1: rejected; 2: no answer.
+Onboard the router lets only the ground identity command: ``--tls DIR`` (identity ``ground``
+unless ``--identity``)."""
 
 from __future__ import annotations
 
@@ -13,7 +17,8 @@ from typing import Any
 import zenoh
 
 from shared import keys
-from shared.messages import GnssOutageCommand, encode
+from shared.commands import ack_key
+from shared.messages import CommandAck, GnssOutageCommand, decode, encode
 from shared.service import gps_now_ns
 from shared.zenoh_session import add_zenoh_args, open_session, settings_from_args
 
@@ -47,6 +52,8 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("action", choices=("start", "stop"))
     p.add_argument("--duration", type=float, default=0.0, help="seconds of outage (0 = until stop)")
+    p.add_argument("--ack-timeout", type=float, default=5.0, help="seconds to wait for the answer")
+    p.set_defaults(identity="ground")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -57,13 +64,29 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Open a session, put the command, close."""
+    """Open a session, put the command, wait for ingest's answer, close."""
     cmd = outage_command(args.action == "start", args.duration if args.action == "start" else 0.0)
+    acks: list[CommandAck] = []
+
+    def on_ack(sample: zenoh.Sample) -> None:
+        msg = decode(sample.payload.to_bytes())
+        if isinstance(msg, CommandAck) and msg.command_t_ns == cmd.t_ns:
+            acks.append(msg)
+
     with open_session(settings_from_args(args)) as session:
+        _sub = session.declare_subscriber(keys.key(ack_key("ingest"), args.vehicle), on_ack)
         time.sleep(max(args.settle, 0.0))  # let subscriptions propagate before the put
         send(session, cmd, args.vehicle)
-    print(f"sent {cmd}")
-    return 0
+        print(f"sent {cmd}")
+        end = time.monotonic() + max(args.ack_timeout, 0.0)
+        while not acks and time.monotonic() < end:
+            time.sleep(0.05)
+    if not acks:
+        print(f"no answer from ingest within {args.ack_timeout:g} s")
+        return 2
+    ack = acks[0]
+    print("accepted by ingest" if ack.accepted else f"rejected by ingest: {ack.reason}")
+    return 0 if ack.accepted else 1
 
 
 def main() -> int:

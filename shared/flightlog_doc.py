@@ -66,6 +66,14 @@ FIELD_DOCS: dict[str, dict[str, str]] = {
         "active": "withhold GNSS (true) or resume (false)",
         "duration_s": "outage length [s], 0 = until cleared",
     },
+    "reduce_state": {},
+    "cmd_ack": {
+        "command": "key suffix of the command answered (e.g. cmd/gnss_outage)",
+        "command_t_ns": "the command's stamp [GPS ns] (0 when undecodable)",
+        "command_source": "the command's source id (empty when undecodable)",
+        "accepted": "obeyed (true) or rejected (false)",
+        "reason": "why it was rejected (empty when accepted)",
+    },
     "status": {"counters": "integer counters by name", "metrics": "float metrics (may be NaN)"},
     "matrix": {"name": "matrix name (e.g. P)", "value": "float64 matrix (msgpack ext 10)"},
     "vdm_init": {

@@ -28,6 +28,7 @@ REFERENCE_GNSS_VEL = "reference/gnss/vel"
 REFERENCE_AUTOPILOT = "reference/autopilot"  # the autopilot's own EKF (ArduPilot XKF1): comparison
 CMD_GNSS_OUTAGE = "cmd/gnss_outage"
 CMD_REDUCE_STATE = "cmd/reduce_state"
+ACK = "ack"  # ack/<service>: CommandAck, a service's answer to each command it received
 STATUS = "status"  # status/<service>
 ALIVE = "alive"  # alive/<service>: liveliness tokens
 

@@ -172,6 +172,28 @@ class GnssOutageCommand(Message):
 
 
 @dataclass(frozen=True)
+class ReduceStateCommand(Message):
+    """Switch the VDM filter to its reduced state layout now (``cmd/reduce_state``)."""
+
+    KIND: ClassVar[str] = "reduce_state"
+
+
+@dataclass(frozen=True)
+class CommandAck(Message):
+    """A service's answer to one command, on ``ack/<service>`` (:mod:`shared.commands`):
+    ``accepted``, or rejected with ``reason``. ``command`` is the command's key suffix
+    (e.g. ``cmd/gnss_outage``), ``command_t_ns`` / ``command_source`` its stamp and source
+    (0 / empty when the payload could not be decoded)."""
+
+    KIND: ClassVar[str] = "cmd_ack"
+    command: str
+    command_t_ns: int
+    command_source: str
+    accepted: bool
+    reason: str
+
+
+@dataclass(frozen=True)
 class Status(Message):
     """A service's once-a-second status: integer counters and free-form float metrics."""
 
@@ -228,6 +250,8 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
         Reference,
         NavSolution,
         GnssOutageCommand,
+        ReduceStateCommand,
+        CommandAck,
         Status,
         MatrixMessage,
         VdmInit,

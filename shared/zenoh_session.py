@@ -69,8 +69,8 @@ class ZenohSettings:
         for ep in (*self.listen, *self.connect):
             if "/" not in ep:
                 raise ZenohSettingsError(f"zenoh endpoint {ep!r} must look like tcp/HOST:PORT")
-        if (self.tls_dir is None) != (self.identity is None):
-            raise ZenohSettingsError("zenoh TLS needs both a certificate directory and an identity")
+        if self.tls_dir is not None and not self.identity:
+            raise ZenohSettingsError(f"zenoh TLS ({self.tls_dir}): give the identity (--identity)")
 
     def to_config(self) -> zenoh.Config:
         """Build a :class:`zenoh.Config` from these settings."""

@@ -26,6 +26,12 @@ def build_parser(p: argparse.ArgumentParser) -> None:
         "--qgc", metavar="URL", help="MAVLink to QGroundControl, e.g. udpout:127.0.0.1:14550"
     )
     p.add_argument("--qgc-sysid", dest="qgc_sysid", type=int, help="system id of the VDM vehicle")
+    p.add_argument(
+        "--qgc-signing-key",
+        dest="qgc_signing_key",
+        metavar="FILE",
+        help="MAVLink 2 signing key file (64 hex digits or a passphrase): sign, refuse unsigned",
+    )
 
 
 def add_parser(subparsers: Any) -> None:

@@ -141,9 +141,11 @@ def run(config: ServiceConfig, session: zenoh.Session) -> None:
             rr.serve_web_viewer(open_browser=False, connect_to=out.uri)
     qgc = None
     if config.get("qgc"):
-        from services.gcs_bridge.qgc import QgcLink
+        from services.gcs_bridge.qgc import QgcLink, load_signing_key
 
-        qgc = QgcLink(str(config.get("qgc")), int(config.get("qgc_sysid", 42)))
+        key_file = config.get("qgc_signing_key")
+        key = load_signing_key(str(key_file)) if key_file else None
+        qgc = QgcLink(str(config.get("qgc")), int(config.get("qgc_sysid", 42)), signing_key=key)
     try:
         with GcsBridge(session, config, out, qgc) as svc:
             svc.run_forever(svc.handle, svc.tick)

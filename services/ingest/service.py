@@ -15,6 +15,7 @@ import zenoh
 
 from services.ingest.gate import REPLAYED_SUFFIXES, OutageGate, route
 from shared import keys
+from shared.commands import receive
 from shared.messages import GnssOutageCommand, Message
 from shared.service import Service, ServiceConfig
 
@@ -35,17 +36,17 @@ class Ingest(Service):
             self.counters[name] = 0
 
     def handle(self, key: str, payload: bytes) -> None:
-        """Inbox handler: outage commands."""
-        cmd = self.decode(payload, key, GnssOutageCommand)
-        if isinstance(cmd, GnssOutageCommand):
-            try:
-                self.gate.command(cmd)
-            except ValueError as exc:
-                self.count("rejected")
-                log.warning("outage command rejected: %s", exc)
-                return
-            self.counters["outages"] = self.gate.started
-            log.info("GNSS outage %s (%.1f s)", "on" if cmd.active else "off", cmd.duration_s)
+        """Inbox handler: outage commands (typed, answered on ``ack/ingest``, counted)."""
+        receive(self, key, payload, self.on_outage)
+
+    def on_outage(self, cmd: Message) -> str | None:
+        """Apply one outage command (None: obeyed; else why not)."""
+        assert isinstance(cmd, GnssOutageCommand)
+        self.gate.command(cmd)  # ValueError: rejected with its text
+        self.counters["outages"] = self.gate.started
+        log.info("GNSS outage %s (%.1f s), command from %s at t_ns=%d",
+                 "on" if cmd.active else "off", cmd.duration_s, cmd.source, cmd.t_ns)  # fmt: skip
+        return None
 
     def emit(self, suffix: str, msg: Message) -> None:
         """Publish one sample as routed by the outage gate."""

@@ -34,6 +34,13 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     """Router arguments (the shared Zenoh ones)."""
     add_zenoh_args(p)
     p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id (status key)")
+    p.add_argument(
+        "--acl-count",
+        choices=("all", "sessions"),
+        default="all",
+        help="with access control: count refused messages and unknown sessions (all, the "
+        "default; about twice the router's CPU) or unknown sessions only",
+    )
 
 
 def add_parser(subparsers: Any) -> None:
@@ -56,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
     stop = threading.Event()
     install_signal_handlers(stop)
     conf = settings.to_config()
-    acl = AclCounter() if conf.get_json("access_control/enabled") == "true" else None
+    acl_on = conf.get_json("access_control/enabled") == "true"
+    acl = AclCounter(getattr(args, "acl_count", "all")) if acl_on else None
     if acl is not None:
         acl.start()  # before the session: it owns the core's log from the start
     status_key = keys.status_key(NAME, getattr(args, "vehicle", keys.DEFAULT_VEHICLE))
@@ -76,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
 def acl_status(acl: AclCounter) -> Status:
     """The router's status: the access-control counters."""
     counters = {"denied": 0, "unknown_identity": 0, **acl.snapshot()}
-    return Status(t_ns=gps_now_ns(), source=NAME, counters=counters, metrics={})
+    return Status(t_ns=gps_now_ns(), source=NAME, counters=counters,
+                  metrics={"log_lines": float(acl.lines)})  # fmt: skip
 
 
 def main() -> int:

@@ -6,7 +6,9 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   command samples meanwhile; then builds the filter with ``vdm_estimator.core.vdm.build_vdm``
   exactly as the offline runner does (:mod:`services.vdm.handover`);
 - subscribes ``sensor/*`` (the streams the configuration fuses), ``autopilot/cc`` and
-  ``cmd/reduce_state`` (any payload: switch to the reduced layout now);
+  ``cmd/reduce_state`` (a :class:`~shared.messages.ReduceStateCommand`: switch to the reduced
+  layout now; answered on ``ack/vdm``, anything else rejected and counted,
+  :mod:`shared.commands`);
 - the filter's clock is flight time: the newest stamp of the zero-latency streams (IMU, baro,
   airspeed, rpm), so the result does not depend on the replay speed;
 - latency (option ``latency``, :mod:`services.vdm.output`): ``predict`` (default) publishes
@@ -46,6 +48,7 @@ from services.vdm.output import (
 )
 from services.vdm.predictor import Predictor
 from shared import keys
+from shared.commands import receive
 from shared.messages import ControlCommand, Message, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import Service, ServiceConfig
@@ -100,9 +103,7 @@ class VdmService(Service):
         """Inbox handler: commands, the initial state, sensor samples."""
         suffix = keys.suffix_of(key)
         if suffix == keys.CMD_REDUCE_STATE:
-            self.counters["reduce_cmds"] += 1
-            if self.rm is not None and reduce_now(self.rm):
-                log.info("reduced state on command at epoch %d", self.rm.k)
+            receive(self, key, payload, self.on_reduce)
             return
         if suffix == INIT_SUFFIX:
             init = self.decode(payload, key, VdmInit)
@@ -121,6 +122,16 @@ class VdmService(Service):
             self._try_build()
         else:
             self.feed(suffix, msg)
+
+    def on_reduce(self, cmd: Message) -> str | None:
+        """``cmd/reduce_state``: reduce now (None: obeyed; else why not)."""
+        if self.rm is None:
+            return "the filter is not built yet"
+        self.counters["reduce_cmds"] += 1
+        if not reduce_now(self.rm):
+            return "already reduced"
+        log.info("reduced state on command from %s at epoch %d", cmd.source, self.rm.k)
+        return None
 
     def on_init(self, init: VdmInit) -> None:
         """GiiNav's initial state: build the filter (once)."""

@@ -52,6 +52,8 @@ def samples(t: int = T0) -> list[tuple[str, m.Message]]:
             ),
         ),
         (keys.CMD_GNSS_OUTAGE, m.GnssOutageCommand(t, "cli", True, 300.0)),
+        (keys.CMD_REDUCE_STATE, m.ReduceStateCommand(t, "cli")),
+        ("ack/ingest", m.CommandAck(t, "ingest", keys.CMD_GNSS_OUTAGE, t - 5, "cli", True, "")),
         (
             keys.status_key("vdm").split("/", 2)[2],
             m.Status(t, "vdm", {"fused": 12, "rejected": 0}, {"nis": float("nan"), "x": 1.5}),

@@ -149,6 +149,9 @@ def test_only_the_ground_station_commands_and_only_ingest_senses(
                 for _ in range(3):
                     s.put(cmd_key, cmd(ident))
                     s.put(gnss_key, fix(ident))
+                # through declared publishers too (refused; the core counts these once per key)
+                s.declare_publisher(cmd_key).put(cmd(ident))
+                s.declare_publisher(gnss_key).put(fix(ident))
                 # the put of a permitted key from the same session arrives: the router has
                 # handled the session's earlier puts by then
                 s.put(keys.status_key(f"probe_{ident}"), encode(Status(t_ns=1, source=ident)))
@@ -176,3 +179,17 @@ def test_only_the_ground_station_commands_and_only_ingest_senses(
     # 3 puts of each key from the recorder on two links (the intruder's go uncounted: its
     # session matches no subject and is refused whole, counted once as unknown_identity)
     assert last["denied_put"] >= 12, last
+
+
+def test_the_router_allows_exactly_the_known_commands() -> None:
+    """The deployed ACL's command keys are the commands the services know (one list)."""
+    import json
+
+    from services.router import DEPLOYED_CONFIG
+    from shared.commands import COMMANDS
+
+    rules = json.loads(zenoh.Config.from_file(str(DEPLOYED_CONFIG)).get_json("access_control"))
+    (command,) = [r for r in rules["rules"] if r["id"] == "command"]
+    assert set(command["key_exprs"]) == {f"vdmnav/*/{k}" for k in COMMANDS}
+    (policy,) = [p for p in rules["policies"] if "command" in p["rules"]]
+    assert policy["subjects"] == ["ground"]
