@@ -9,6 +9,9 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   ``cmd/reduce_state`` (a :class:`~shared.messages.ReduceStateCommand`: switch to the reduced
   layout now; answered on ``ack/vdm``, anything else rejected and counted,
   :mod:`shared.commands`);
+- the gate-rejection recovery force-fuses GNSS only when GiiNav's solution (``nav/giinav``,
+  subscribed) agrees with the fix (:mod:`services.vdm.recovery_check`); status counters
+  ``recovered`` (resets done, logged), ``recovery_refused``, ``recovery_no_giinav``;
 - the filter's clock is flight time: the newest stamp of the zero-latency streams (IMU, baro,
   airspeed, rpm), so the result does not depend on the replay speed;
 - latency (option ``latency``, :mod:`services.vdm.output`): ``predict`` (default) publishes
@@ -47,9 +50,10 @@ from services.vdm.output import (
     with_gnss_wait,
 )
 from services.vdm.predictor import Predictor
+from services.vdm.recovery_check import GiiNavAgreement
 from shared import keys
 from shared.commands import receive
-from shared.messages import ControlCommand, Message, Status
+from shared.messages import ControlCommand, Message, NavSolution, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
@@ -95,7 +99,10 @@ class VdmService(Service):
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
-        for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
+        self.agreement = GiiNavAgreement()
+        for name in ("recovered", "recovery_refused", "recovery_no_giinav"):
+            self.counters[name] = 0
+        for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX, keys.NAV_GIINAV):
             self.subscribe(suffix)
 
     # ---- inbox ---------------------------------------------------------------------------
@@ -104,6 +111,11 @@ class VdmService(Service):
         suffix = keys.suffix_of(key)
         if suffix == keys.CMD_REDUCE_STATE:
             receive(self, key, payload, self.on_reduce)
+            return
+        if suffix == keys.NAV_GIINAV:
+            sol = self.decode(payload, key, NavSolution)
+            if isinstance(sol, NavSolution):
+                self.agreement.add(sol)
             return
         if suffix == INIT_SUFFIX:
             init = self.decode(payload, key, VdmInit)
@@ -150,6 +162,7 @@ class VdmService(Service):
         rm = build_vdm(self.cfg, initial_state(self.init), ho.u0, ho.omega_b, ho.tas, None,
                        self.reduce_after)  # fmt: skip
         rm.on_epoch = self._on_epoch
+        rm.allow_recovery = self.agreement
         self.rm = rm
         self.pred = Predictor(rm) if self.latency == "predict" else None
         self.pending.clear()
@@ -276,6 +289,13 @@ class VdmService(Service):
             self.counters["missed"] = sum(s.missed for s in st)
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
+            recovered = sum(s.recovered for s in st)
+            if recovered > self.counters["recovered"]:
+                log.warning("VDM position/velocity reset by the GNSS rejection recovery "
+                            "(GiiNav agreed): %d so far", recovered)  # fmt: skip
+            self.counters["recovered"] = recovered
+            self.counters["recovery_refused"] = self.agreement.refused["disagrees"]
+            self.counters["recovery_no_giinav"] = self.agreement.refused["no_giinav"]
         self.metrics["pending"] = float(len(getattr(self, "pending", ())))
         return super().status()
 

@@ -13,7 +13,7 @@ from shared import earth, keys
 from shared.messages import GnssPos
 from vdm_estimator.bench import TruthInit
 from vdm_estimator.config import PlatformConfig, load_platform_config
-from vdm_estimator.core.manager import ResourceManager
+from vdm_estimator.core.manager import RecoveryCheck, ResourceManager
 from vdm_estimator.core.synthetic import SyntheticFlight, simulate
 from vdm_estimator.core.vdm import build_vdm
 from vdm_estimator.platforms import load_platform
@@ -40,10 +40,12 @@ def flight() -> SyntheticFlight:
 
 
 def run(fl: SyntheticFlight, cfg: PlatformConfig, jump_at_s: float, jump_m: float,
-        poison_at_s: float | None = None) -> ResourceManager:  # fmt: skip
+        poison_at_s: float | None = None, allow: RecoveryCheck | None = None,
+        ) -> ResourceManager:  # fmt: skip
     """Fuse the flight; GNSS positions after ``jump_at_s`` are moved ``jump_m`` North."""
     init = TruthInit(load_platform(cfg), fl, 0)
     rm = build_vdm(cfg, init, fl.u[0], reduce_after_s=-1.0)
+    rm.allow_recovery = allow
     t_jump = int(fl.t_ns[0]) + round(jump_at_s * S)
     poisoned = poison_at_s is None
     for s, t, m in fl.messages:
@@ -82,6 +84,26 @@ def test_recovery_follows_a_gnss_position_jump(flight: SyntheticFlight, tmp_path
     assert 1 <= st_on.recovered <= 3, st_on
     assert st_on.rejected < 40, st_on
     assert abs(north_offset(flight, on) - 80.0) < 5.0
+
+
+def test_recovery_refused_by_the_owners_check_is_not_a_spoofing_door(
+    flight: SyntheticFlight, tmp_path: Path
+) -> None:
+    # Given the same jump (now a spoofed GNSS 10 km off) and a recovery check that disagrees
+    # (the conventional filter sees no such motion)
+    asked: list[tuple[str, int]] = []
+
+    def disagree(name: str, t_ns: int, z: np.ndarray, R: np.ndarray) -> bool:
+        asked.append((name, t_ns))
+        return False
+
+    cfg = tuned_config(tmp_path, {"recovery": {"after_s": 5.0}})
+    rm = run(flight, cfg, 30.0, 10_000.0, allow=disagree)
+    st = rm.stats()["gnss_pos"]
+    # Then nothing is force-fused, every refusal is counted, the filter stays on the truth
+    assert st.recovered == 0 and st.rejected > 100, st
+    assert rm.n_recovery_refused >= 100 and {n for n, _ in asked} == {"gnss_pos"}
+    assert abs(north_offset(flight, rm)) < 20.0
 
 
 def test_non_finite_state_is_reset_not_raised(flight: SyntheticFlight) -> None:

@@ -37,6 +37,10 @@ _V = TypeVar("_V")
 EpochCallback = Callable[[int, "ResourceManager", bool], None]
 Converter = Callable[[Arr, Arr], tuple[Arr, Arr]]
 SwitchFactory = Callable[[Arr], tuple[PlatformModel, Converter]]
+#: ``allow(stream, t_ns, z, R)``: may the rejection recovery force-fuse this sample? An
+#: independent check set by the owner (:attr:`ResourceManager.allow_recovery`), e.g. the VDM
+#: service's agreement with the conventional filter (``services/vdm/recovery_check.py``)
+RecoveryCheck = Callable[[str, int, Arr, Arr], bool]
 
 
 @dataclass
@@ -151,6 +155,8 @@ class ResourceManager:
         self.n_rollbacks = 0
         self.n_replayed_epochs = 0
         self.on_epoch: EpochCallback | None = None
+        self.allow_recovery: RecoveryCheck | None = None  # None: every due recovery runs
+        self.n_recovery_refused = 0  # due recoveries the check refused (first passes only)
         self._switch: tuple[int, SwitchFactory] | None = None
         self.switch_log: list[tuple[int, float]] = []  # (epoch, wall seconds) of each switch
 
@@ -350,6 +356,7 @@ class ResourceManager:
                     self._recover_ns >= 0
                     and len(s.recover_idx)
                     and (t - s.rejected_since >= self._recover_ns)
+                    and self._recovery_allowed(s, t, smp)
                 ):
                     self.ekf.inflate_for(s.recover_idx, s.y)
                     r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H, force=True)
@@ -367,6 +374,12 @@ class ResourceManager:
                         s.timer.stats.recovered += int(recovered)
                     else:
                         s.timer.stats.rejected += 1
+
+    def _recovery_allowed(self, s: _Stream, t: int, smp: Sample) -> bool:
+        if self.allow_recovery is None or self.allow_recovery(s.sensor.name, t, smp.z, smp.R):
+            return True
+        self.n_recovery_refused += int(not smp.fused)
+        return False
 
     def _back_propagate(self, e: int) -> None:
         k_now = self.k
