@@ -1,9 +1,8 @@
 # /etc/vdmnav/onboard.yaml: shared by the onboard services (--config).
 vehicle: uav1
-zenoh:
-  mode: peer
-  listen: [tcp/127.0.0.1:0]
-  connect: [tcp/127.0.0.1:7447]
+zenoh:                 # clients of the router over mutual TLS (identity: each unit's --identity)
+  mode: client
+  connect: [tls/localhost:7447]
   multicast_scouting: false
 ingest:
   clock: system_time

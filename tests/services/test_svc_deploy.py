@@ -97,3 +97,18 @@ def test_zenoh_configs_load(name: str) -> None:
     assert cfg.get_json("scouting/multicast/enabled") == "false"
     mode = cfg.get_json("mode")
     assert mode == ('"router"' if name.startswith("onboard") else '"client"')
+
+
+def test_units_run_with_their_own_tls_identity() -> None:
+    """Each onboard unit connects with mutual TLS as itself (the router's ACL subjects)."""
+    from shared.certs import IDENTITIES
+
+    env = (DEPLOY / "vdmnav.env").read_text()
+    assert "--tls /etc/vdmnav/certs" in env and "tls/localhost:7447" in env
+    for unit in SERVICES:
+        name = unit.stem.removeprefix("vdmnav-").replace("-", "_")
+        cmd = parse(unit)["Service"]["ExecStart"]
+        if name == "router":
+            assert "onboard-router.json5" in cmd
+            continue
+        assert f"--identity {name}" in cmd and name in IDENTITIES, unit.name
