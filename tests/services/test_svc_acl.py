@@ -149,6 +149,8 @@ def test_only_the_ground_station_commands_and_only_ingest_senses(
                 for _ in range(3):
                     s.put(cmd_key, cmd(ident))
                     s.put(gnss_key, fix(ident))
+                # a forged hand-over state for the VDM (only GiiNav may publish nav/giinav/**)
+                s.put(keys.key(keys.NAV_GIINAV_INIT), fix(ident))
                 # through declared publishers too (refused; the core counts these once per key)
                 s.declare_publisher(cmd_key).put(cmd(ident))
                 s.declare_publisher(gnss_key).put(fix(ident))
@@ -172,8 +174,8 @@ def test_only_the_ground_station_commands_and_only_ingest_senses(
         assert wait_for(counted, 10), statuses[-1:]
     with lock:
         legit = {("cmd/gnss_outage", "ground"), ("sensor/gnss/pos", "ingest")}
-        forged = [r for r in received if r[0] in ("cmd/gnss_outage", "sensor/gnss/pos")
-                  and r not in legit]  # fmt: skip
+        guarded = ("cmd/gnss_outage", "sensor/gnss/pos", keys.NAV_GIINAV_INIT)
+        forged = [r for r in received if r[0] in guarded and r not in legit]
         last = statuses[-1].counters
     assert forged == [], forged
     # 3 puts of each key from the recorder on two links (the intruder's go uncounted: its
@@ -193,3 +195,21 @@ def test_the_router_allows_exactly_the_known_commands() -> None:
     assert set(command["key_exprs"]) == {f"vdmnav/*/{k}" for k in COMMANDS}
     (policy,) = [p for p in rules["policies"] if "command" in p["rules"]]
     assert policy["subjects"] == ["ground"]
+
+
+def test_tls_settings_name_the_certificates(certs: Path) -> None:
+    import argparse
+    import json
+
+    from shared.zenoh_session import ZenohSettingsError, add_zenoh_args, settings_from_args
+
+    p = argparse.ArgumentParser()
+    add_zenoh_args(p)
+    args = p.parse_args(["--mode", "client", "--tls", str(certs), "--identity", "ingest"])
+    tls = json.loads(settings_from_args(args).to_config().get_json("transport/link/tls"))
+    assert tls["connect_certificate"] == str(certs / "ingest.pem") and tls["enable_mtls"]
+    assert tls["root_ca_certificate"] == str(certs / "ca.pem")
+    with pytest.raises(ZenohSettingsError, match="nobody.pem"):
+        ZenohSettings(tls_dir=str(certs), identity="nobody").to_config()
+    with pytest.raises(ZenohSettingsError, match="identity"):
+        settings_from_args(p.parse_args(["--tls", str(certs)]))
