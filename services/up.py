@@ -106,12 +106,15 @@ class GraphOptions:
         return ["--connect", ep, "--mode", "client", "--tls", str(self.certs),
                 "--identity", identity]  # fmt: skip
 
-    def session_settings(self) -> ZenohSettings:
-        """``up``'s own session (the ground station's identity with TLS)."""
+    def session_settings(self, identity: str = GROUND) -> ZenohSettings:
+        """``up``'s own session (the ground station's identity with TLS), or a session with
+        another identity of the certificate directory (fault tests: a holder of ingest's
+        certificate may put sensor samples)."""
         if not self.tls:
             return ZenohSettings(mode="peer", listen=("tcp/127.0.0.1:0",), connect=(self.endpoint,))
-        return ZenohSettings(mode="client", connect=(self.ground_endpoint,),
-                             tls_dir=str(self.certs), identity=GROUND)  # fmt: skip
+        ep = self.ground_endpoint if identity == GROUND else self.endpoint
+        return ZenohSettings(mode="client", connect=(ep,), tls_dir=str(self.certs),
+                             identity=identity)  # fmt: skip
 
     def ensure_certs(self) -> None:
         """Make the certificates (``vdmnav certs``) unless the directory has them all."""

@@ -37,9 +37,10 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--acl-count",
         choices=("all", "sessions"),
-        default="all",
-        help="with access control: count refused messages and unknown sessions (all, the "
-        "default; about twice the router's CPU) or unknown sessions only",
+        default="sessions",
+        help="with access control: count unknown sessions (sessions, the default) or also "
+        "refused messages (all: the core logs a line per routed message; twice the router's "
+        "CPU, and its routing threads wait on the log pipe)",
     )
 
 
@@ -64,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     install_signal_handlers(stop)
     conf = settings.to_config()
     acl_on = conf.get_json("access_control/enabled") == "true"
-    acl = AclCounter(getattr(args, "acl_count", "all")) if acl_on else None
+    acl = AclCounter(getattr(args, "acl_count", "sessions")) if acl_on else None
     if acl is not None:
         acl.start()  # before the session: it owns the core's log from the start
     status_key = keys.status_key(NAME, getattr(args, "vehicle", keys.DEFAULT_VEHICLE))

@@ -49,7 +49,7 @@ class AclCounter:
     message kind, e.g. ``denied_put``) and ``unknown_identity`` (sessions matching no
     subject). Start it before the first zenoh session of the process."""
 
-    def __init__(self, mode: str = "all") -> None:
+    def __init__(self, mode: str = "sessions") -> None:
         if mode not in LOG_FILTERS:
             raise ValueError(f"router: --acl-count must be one of {sorted(LOG_FILTERS)}")
         self.mode = mode

@@ -40,7 +40,8 @@ def router(certs: Path) -> Iterator[tuple[str, str]]:
     onboard, ground = f"tls/127.0.0.1:{free_port()}", f"tls/127.0.0.1:{free_port()}"
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "services.router", *secure_args(certs, [onboard, ground])],
+        [sys.executable, "-m", "services.router", *secure_args(certs, [onboard, ground]),
+         "--acl-count", "all"],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
     try:

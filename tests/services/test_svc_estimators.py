@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import zenoh
 from rerun.chunk import RrdReader
 from svc_helpers import REPO, free_port
 
@@ -44,17 +45,21 @@ def test_graph_end_to_end(flight: Path, tmp_path: Path) -> None:
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
         injected = corrupted = False
+        fake = zenoh.open(o.session_settings("ingest").to_config())
         while g.procs["ingest"].poll() is None:
             time.sleep(0.01)
             col.drain()
             if not corrupted and col.flight_ns - info.t0_ns >= 5e9:  # routes exist by now
-                for _ in range(5):  # corrupt samples: garbage, an empty map on sensor keys
-                    g.session.put(keys.key(keys.IMU), b"\xc1garbage")
-                    g.session.put(keys.key(keys.GNSS_POS), b"\x80")
+                # corrupt samples: garbage, an empty map on sensor keys (from a holder of
+                # ingest's certificate: the router's ACL refuses sensor keys from others)
+                for _ in range(5):
+                    fake.put(keys.key(keys.IMU), b"\xc1garbage")
+                    fake.put(keys.key(keys.GNSS_POS), b"\x80")
                 corrupted = True
             if not injected and col.flight_ns - info.t0_ns >= OUTAGE_AT_S * 1e9:
                 put_outage(g.session, o.vehicle, OUTAGE_S)
                 injected = True
+        fake.close()
         assert g.wait_replay(stop)
         col.drain()
         st_vdm, st_gii = g.status("vdm"), g.status("giinav")

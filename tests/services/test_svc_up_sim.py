@@ -51,8 +51,7 @@ def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
         codes = g.stop()
     assert all(c == 0 for c in codes.values()), codes
     assert st_in is not None and st_in.counters["published"] > 100
-    assert st_router is not None and st_router.counters["denied"] == 0, st_router
-    assert st_router.counters["unknown_identity"] == 0, st_router
+    assert st_router is not None and st_router.counters["unknown_identity"] == 0, st_router
     vdm = col.final_vdm()
     t = np.array([m.t_ns for m in vdm])
     assert len(vdm) > 100 and np.all(np.diff(t) == 10_000_000)
