@@ -6,8 +6,11 @@ identity put there, and only on these keys (``deploy/zenoh/onboard-router.json5`
 that owns a command (ingest: ``cmd/gnss_outage``; VDM: ``cmd/reduce_state``) decodes it with
 :func:`receive`, which
 
-- rejects a payload that does not decode, or decodes to another kind than the key's, and
-  counts it (``cmd_rejected``) with one log line naming the key and the reason;
+- rejects a payload that is too large, does not decode, or decodes to another kind than the
+  key's: counted like any rejected sample (``oversize`` / ``malformed`` / ``wrong_kind`` and
+  ``rejected``, :meth:`Service.reject`) and in ``cmd_rejected``;
+- counts a command the service refuses (``obey`` gives the reason) in ``cmd_rejected``, with
+  one log line naming the key, the source and the reason;
 - answers every command, obeyed or not, with a :class:`~shared.messages.CommandAck` on
   ``ack/<service>`` (the recorder stores commands and answers like every other key, so the
   flight log holds each command with its source, and what became of it).
@@ -27,7 +30,14 @@ from shared.messages import (
     ReduceStateCommand,
     decode,
 )
-from shared.service import Service, gps_now_ns
+from shared.service import (
+    MALFORMED,
+    MAX_PAYLOAD_BYTES,
+    OVERSIZE,
+    WRONG_KIND,
+    Service,
+    gps_now_ns,
+)
 
 log = logging.getLogger(__name__)
 
@@ -38,17 +48,28 @@ COMMANDS: dict[str, type[Message]] = {
 }
 
 
+class CommandError(MessageError):
+    """A payload on a command key that is not that command; ``reason`` is the rejection
+    counter it goes to (``malformed``, ``wrong_kind``, ``oversize``)."""
+
+    def __init__(self, reason: str, text: str) -> None:
+        super().__init__(text)
+        self.reason = reason
+
+
 def parse(suffix: str, payload: bytes) -> Message:
-    """The command on ``suffix``; :class:`MessageError` naming the key if it is not one."""
+    """The command on ``suffix``; :class:`CommandError` naming the key if it is not one."""
     cls = COMMANDS.get(suffix)
     if cls is None:
-        raise MessageError(f"{suffix}: not a command key (known: {sorted(COMMANDS)})")
+        raise CommandError(WRONG_KIND, f"{suffix}: not a command key (known: {sorted(COMMANDS)})")
+    if len(payload) > MAX_PAYLOAD_BYTES:
+        raise CommandError(OVERSIZE, f"{suffix}: {len(payload)} bytes > {MAX_PAYLOAD_BYTES}")
     try:
         msg = decode(payload)
     except MessageError as exc:
-        raise MessageError(f"{suffix}: {exc}") from exc
+        raise CommandError(MALFORMED, f"{suffix}: {exc}") from exc
     if not isinstance(msg, cls):
-        raise MessageError(f"{suffix}: expected a {cls.KIND} command, got {msg.KIND}")
+        raise CommandError(WRONG_KIND, f"{suffix}: expected a {cls.KIND} command, got {msg.KIND}")
     return msg
 
 
@@ -77,9 +98,9 @@ def receive(
     suffix = keys.suffix_of(key)
     try:
         cmd = parse(suffix, payload)
-    except MessageError as exc:
+    except CommandError as exc:
         svc.count("cmd_rejected")
-        log.warning("%s: command rejected on %s: %s", svc.name, suffix, exc)
+        svc.reject(exc.reason, key, f"command: {exc}")
         answer(svc, suffix, None, str(exc))
         return None
     try:

@@ -1,12 +1,21 @@
 """Onboard Zenoh router as a process (``vdmnav router`` / ``python -m services.router``).
 
-Opens a session in router mode (listen and connect endpoints from the shared Zenoh arguments
-or a json5 file given with ``--zenoh-config``) and waits for SIGTERM/SIGINT. It has no service
-base: a router only routes. When its configuration enables access control (the deployed
+Opens a session in router mode and waits for SIGTERM/SIGINT. It has no service base: a router
+only routes. Settings:
+
+- ``--zenoh-config FILE.json5`` (the systemd unit's form): the file is used as written; only
+  flags given on the command line (``--mode``, ``--listen``, ``--connect``, ``--cfg``...)
+  override it;
+- otherwise: router mode, listening on ``tcp/127.0.0.1:7447``, connecting nowhere, and a
+  received message larger than ``MAX_MESSAGE_BYTES`` is refused by the router
+  (``transport/link/rx/max_message_size``; the deployed json5 sets the same).
+
+When its configuration enables access control (the deployed
 ``deploy/zenoh/onboard-router.json5``), it counts what the access control refuses
 (:mod:`services.router.acl_count`) and puts a :class:`~shared.messages.Status` on
 ``vdmnav/<vehicle>/status/router`` once a second and on query (counters ``denied``,
-``denied_<kind>``, ``unknown_identity``)."""
+``denied_<kind>``, ``unknown_identity``).
+"""
 
 from __future__ import annotations
 
@@ -21,12 +30,15 @@ from typing import Any
 
 from services.router.acl_count import AclCounter
 from shared import keys
+from shared.errors import run_guarded
 from shared.messages import Status, encode
 from shared.service import gps_now_ns, install_signal_handlers
-from shared.zenoh_session import add_zenoh_args, open_session, settings_from_args
+from shared.zenoh_session import ZenohSettings, add_zenoh_args, open_session, settings_from_args
 
 NAME = "router"
 DEFAULT_LISTEN = "tcp/127.0.0.1:7447"
+#: largest message the router accepts [bytes]: twice the services' MAX_PAYLOAD_BYTES
+MAX_MESSAGE_BYTES = 131_072
 log = logging.getLogger(__name__)
 
 
@@ -51,16 +63,29 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Route until SIGTERM/SIGINT."""
-    logging.basicConfig(level=logging.INFO, format="%(asctime)s router %(levelname)s %(message)s")
+def router_settings(args: argparse.Namespace) -> ZenohSettings:
+    """The router's Zenoh settings (see the module docstring)."""
     settings = settings_from_args(args)
+    if settings.file:
+        return settings  # as written, plus what the command line gave explicitly
     if not getattr(args, "mode", None):
         settings = replace(settings, mode="router")
     if not getattr(args, "listen", None) and settings.listen == ("tcp/127.0.0.1:0",):
         settings = replace(settings, listen=(DEFAULT_LISTEN,))
     if not getattr(args, "connect", None) and settings.connect == ("tcp/127.0.0.1:7447",):
         settings = replace(settings, connect=())
+    cap = ("transport/link/rx/max_message_size", str(MAX_MESSAGE_BYTES))
+    return replace(settings, extra=(cap, *settings.extra))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Route until SIGTERM/SIGINT (exit 1 with one line for bad settings)."""
+    return run_guarded(NAME, lambda: _route(args))
+
+
+def _route(args: argparse.Namespace) -> int:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s router %(levelname)s %(message)s")
+    settings = router_settings(args)
     stop = threading.Event()
     install_signal_handlers(stop)
     conf = settings.to_config()

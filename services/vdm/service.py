@@ -53,13 +53,16 @@ from services.vdm.predictor import Predictor
 from services.vdm.recovery_check import GiiNavAgreement
 from shared import keys
 from shared.commands import receive
+from shared.limits import load_limits
 from shared.messages import ControlCommand, Message, NavSolution, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
-from shared.service import Service, ServiceConfig
+from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
+from vdm_estimator.config_model import check_model
 from vdm_estimator.core.ekf import EKF
+from vdm_estimator.core.health import flag_names
 from vdm_estimator.core.manager import ResourceManager
-from vdm_estimator.core.vdm import build_vdm, reduce_now
+from vdm_estimator.core.vdm import build_vdm, reduce_now, reset_vdm
 from vdm_estimator.navigate import STREAMS
 
 log = logging.getLogger(__name__)
@@ -76,18 +79,20 @@ class VdmService(Service):
 
     def __init__(self, session: zenoh.Session, config: ServiceConfig) -> None:
         super().__init__(session, config)
-        cfg = load_platform_config(str(config.get("platform", "tp2")))
+        cfg = check_model(load_platform_config(str(config.get("platform", "tp2"))))
         self.latency = str(config.get("latency", DEFAULT_LATENCY))
         if self.latency not in LATENCY_MODES:
             raise ValueError(f"vdm: latency must be one of {LATENCY_MODES}, got {self.latency!r}")
         wait = config.get("gnss_wait_s", 0.0 if self.latency == "rollback" else None)
         self.cfg: PlatformConfig = with_gnss_wait(cfg, None if wait is None else float(wait))
+        self.limits = load_limits(cfg.path)  # IMU full scale, number of actuators
         self.pred: Predictor | None = None
         self.published_k = -1  # newest epoch published on nav/vdm
         ra = config.get("reduce_after")
         self.reduce_after: float | None = None if ra is None else float(ra)
         self.replay_topic = bool(config.get("replay_topic", True))
         self.rm: ResourceManager | None = None
+        self.retired: ResourceManager | None = None  # the filter a health reset replaced
         self.init: VdmInit | None = None
         self.pending: deque[Item] = deque(maxlen=PENDING_MAX)
         self.now_ns = 0
@@ -95,7 +100,8 @@ class VdmService(Service):
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
-                     "reduce_cmds", "n_state", "rollbacks", "predicted"):  # fmt: skip
+                     "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
+                     "recovered", "health_resets"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -127,7 +133,7 @@ class VdmService(Service):
         if msg is None:
             return
         if suffix in STREAMS and not _matches_stream(suffix, msg):
-            self.count("rejected")
+            self.reject(WRONG_KIND, key, f"{msg.KIND} on {suffix}")
             return
         if self.rm is None:
             self.pending.append((suffix, msg))
@@ -159,8 +165,13 @@ class VdmService(Service):
         if ho.u0 is None:
             return  # the offline runner also waits for the first command
         t = time.perf_counter()
-        rm = build_vdm(self.cfg, initial_state(self.init), ho.u0, ho.omega_b, ho.tas, None,
-                       self.reduce_after)  # fmt: skip
+        nav = initial_state(self.init)
+        if self.retired is not None:  # health reset: carry the wind over (core.vdm.reset_vdm)
+            rm = reset_vdm(self.retired, self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None,
+                           self.reduce_after)  # fmt: skip
+            self.retired = None
+        else:
+            rm = build_vdm(self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None, self.reduce_after)
         rm.on_epoch = self._on_epoch
         rm.allow_recovery = self.agreement
         self.rm = rm
@@ -190,8 +201,7 @@ class VdmService(Service):
             try:
                 z, R = rm.streams[name].sensor.measurement(msg)
             except (ValueError, TypeError) as exc:
-                self.count("rejected")
-                log.warning("vdm: rejected %s: %s", suffix, exc)
+                self.reject(MALFORMED, suffix, str(exc))
                 return
             if name in GNSS_STREAMS:
                 self.held.append((name, msg.t_ns, z, R))
@@ -220,9 +230,25 @@ class VdmService(Service):
         self.held = late
         if rm.step(self.now_ns) and late:
             self.push_held()
+        if self._health_reset(rm):
+            return
         if self.pred is not None:
             newest = (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
             self.pred.run(newest, self._on_predicted)
+
+    def _health_reset(self, rm: ResourceManager) -> bool:
+        """The integrity monitor asks for a reset (``core/health.py``): drop the filter and
+        build a new one from a fresh GiiNav hand-over (queried at once), as at the start."""
+        hs = rm.health_status
+        if hs is None or not hs.reset_requested:
+            return False
+        self.counters["health_resets"] += 1
+        log.warning("VDM unhealthy (%s) at t_ns=%d: reset from a fresh GiiNav hand-over",
+                    ", ".join(flag_names(hs.flags)), rm.t_ns)  # fmt: skip
+        self.retired, self.rm, self.init, self.pred = rm, None, None, None
+        self.held = []
+        self._next_query = 0.0
+        return True
 
     def push_held(self) -> None:
         """Push the held (late) GNSS samples and back-propagate them now."""
@@ -237,7 +263,10 @@ class VdmService(Service):
     def _on_epoch(self, k: int, rm: ResourceManager, replay: bool) -> None:
         """The filter completed epoch ``k``: on ``nav/vdm`` if no prediction of it went out
         there, else (and for back-propagated epochs) on ``nav/vdm/replay``."""
-        sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name)
+        hs = rm.health_status
+        flags = 0 if hs is None else hs.flags
+        sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name, flags,
+                           self.counters["health_resets"])  # fmt: skip
         if not replay:
             self.counters["epochs"] += 1
         if replay or k <= self.published_k:
@@ -255,7 +284,11 @@ class VdmService(Service):
             return
         rm = self.rm
         assert rm is not None
-        self.publish(keys.NAV_VDM, nav_solution(ekf, rm.t0_ns + k * rm.period_ns, self.name))
+        hs = rm.health_status
+        flags = 0 if hs is None else hs.flags
+        sol = nav_solution(ekf, rm.t0_ns + k * rm.period_ns, self.name, flags,
+                           self.counters["health_resets"])  # fmt: skip
+        self.publish(keys.NAV_VDM, sol)
         self.published_k = k
         self.counters["published"] += 1
         self.counters["predicted"] += 1
@@ -287,6 +320,8 @@ class VdmService(Service):
             self.counters["too_old"] = sum(s.too_old for s in st)
             self.counters["duplicate"] = sum(s.duplicate for s in st)
             self.counters["missed"] = sum(s.missed for s in st)
+            self.counters["gated"] = sum(s.rejected for s in st)  # innovation-gate rejections
+            self.counters["recovered"] = sum(s.recovered for s in st)  # rejection resets
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
             recovered = sum(s.recovered for s in st)
@@ -301,9 +336,9 @@ class VdmService(Service):
 
 
 def used_streams(cfg: PlatformConfig) -> tuple[str, ...]:
-    """Sensor keys the service needs: the fused streams, the IMU (clock, hand-over) and the
-    airspeed (hand-over); unfused baro / rpm are not subscribed (they cost decode time)."""
-    names = {n for n, c in cfg.sensors.items() if c.enabled} | {"imu", "airspeed"}
+    """Sensor keys the service needs: the enabled streams and the IMU (clock, hand-over); a
+    sensor disabled in the config is not subscribed (not fused, not used at the hand-over)."""
+    names = {n for n, c in cfg.sensors.items() if c.enabled} | {"imu"}
     return tuple(k for k, n in STREAMS.items() if n in names)
 
 

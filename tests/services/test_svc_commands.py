@@ -88,4 +88,5 @@ def test_ingest_answers_obeys_and_counts(client_settings: ZenohSettings) -> None
     assert "expected a gnss_outage" in acks[2].reason
     assert "duration" in acks[3].reason and acks[3].command_t_ns == 8
     assert counters["commands"] == 1 and counters["cmd_rejected"] == 3, counters
+    assert counters["malformed"] == 1 and counters["wrong_kind"] == 1, counters
     assert counters["outages"] == 1 and active
