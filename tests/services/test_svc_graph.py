@@ -15,7 +15,7 @@ from synth import flight
 
 from shared import keys
 from shared.flightlog import FlightInfo, FlightLogWriter, read_flight
-from shared.messages import GnssOutageCommand
+from shared.messages import CommandAck, GnssOutageCommand
 
 DURATION_S = 10.0
 
@@ -82,4 +82,9 @@ def test_replay_outage_record(session: zenoh.Session, router_endpoint: str, tmp_
     assert log.count(keys.GNSS_VEL) == log.count(keys.GNSS_POS)
     cmds = log.stream(keys.CMD_GNSS_OUTAGE)
     assert len(cmds) == 1 and isinstance(cmds[0], GnssOutageCommand) and cmds[0].active
+    # the command's answer is in the log too: who commanded, and that ingest obeyed
+    acks = log.stream("ack/ingest")
+    assert len(acks) == 1 and isinstance(acks[0], CommandAck) and acks[0].accepted, acks
+    assert (acks[0].command, acks[0].command_source) == (keys.CMD_GNSS_OUTAGE, cmds[0].source)
+    assert acks[0].command_t_ns == cmds[0].t_ns
     assert log.count(keys.status_key("ingest").split("/", 2)[2]) >= 2
