@@ -6,7 +6,12 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   command samples meanwhile; then builds the filter with ``vdm_estimator.core.vdm.build_vdm``
   exactly as the offline runner does (:mod:`services.vdm.handover`);
 - subscribes ``sensor/*`` (the streams the configuration fuses), ``autopilot/cc`` and
-  ``cmd/reduce_state`` (any payload: switch to the reduced layout now);
+  ``cmd/reduce_state`` (a :class:`~shared.messages.ReduceStateCommand`: switch to the reduced
+  layout now; answered on ``ack/vdm``, anything else rejected and counted,
+  :mod:`shared.commands`);
+- the gate-rejection recovery force-fuses GNSS only when GiiNav's solution (``nav/giinav``,
+  subscribed) agrees with the fix (:mod:`services.vdm.recovery_check`); status counters
+  ``recovered`` (resets done, logged), ``recovery_refused``, ``recovery_no_giinav``;
 - the filter's clock is flight time: the newest stamp of the zero-latency streams (IMU, baro,
   airspeed, rpm), so the result does not depend on the replay speed;
 - latency (option ``latency``, :mod:`services.vdm.output`): ``predict`` (default) publishes
@@ -45,9 +50,11 @@ from services.vdm.output import (
     with_gnss_wait,
 )
 from services.vdm.predictor import Predictor
+from services.vdm.recovery_check import GiiNavAgreement
 from shared import keys
+from shared.commands import receive
 from shared.limits import load_limits
-from shared.messages import ControlCommand, Message, Status
+from shared.messages import ControlCommand, Message, NavSolution, Status
 from shared.messages_init import INIT_SUFFIX, VdmInit
 from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
@@ -98,7 +105,10 @@ class VdmService(Service):
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
-        for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX):
+        self.agreement = GiiNavAgreement()
+        for name in ("recovered", "recovery_refused", "recovery_no_giinav"):
+            self.counters[name] = 0
+        for suffix in (keys.CC, keys.CMD_REDUCE_STATE, INIT_SUFFIX, keys.NAV_GIINAV):
             self.subscribe(suffix)
 
     # ---- inbox ---------------------------------------------------------------------------
@@ -106,9 +116,12 @@ class VdmService(Service):
         """Inbox handler: commands, the initial state, sensor samples."""
         suffix = keys.suffix_of(key)
         if suffix == keys.CMD_REDUCE_STATE:
-            self.counters["reduce_cmds"] += 1
-            if self.rm is not None and reduce_now(self.rm):
-                log.info("reduced state on command at epoch %d", self.rm.k)
+            receive(self, key, payload, self.on_reduce)
+            return
+        if suffix == keys.NAV_GIINAV:
+            sol = self.decode(payload, key, NavSolution)
+            if isinstance(sol, NavSolution):
+                self.agreement.add(sol)
             return
         if suffix == INIT_SUFFIX:
             init = self.decode(payload, key, VdmInit)
@@ -127,6 +140,16 @@ class VdmService(Service):
             self._try_build()
         else:
             self.feed(suffix, msg)
+
+    def on_reduce(self, cmd: Message) -> str | None:
+        """``cmd/reduce_state``: reduce now (None: obeyed; else why not)."""
+        if self.rm is None:
+            return "the filter is not built yet"
+        self.counters["reduce_cmds"] += 1
+        if not reduce_now(self.rm):
+            return "already reduced"
+        log.info("reduced state on command from %s at epoch %d", cmd.source, self.rm.k)
+        return None
 
     def on_init(self, init: VdmInit) -> None:
         """GiiNav's initial state: build the filter (once)."""
@@ -150,6 +173,7 @@ class VdmService(Service):
         else:
             rm = build_vdm(self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None, self.reduce_after)
         rm.on_epoch = self._on_epoch
+        rm.allow_recovery = self.agreement
         self.rm = rm
         self.pred = Predictor(rm) if self.latency == "predict" else None
         self.pending.clear()
@@ -300,6 +324,13 @@ class VdmService(Service):
             self.counters["recovered"] = sum(s.recovered for s in st)  # rejection resets
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
+            recovered = sum(s.recovered for s in st)
+            if recovered > self.counters["recovered"]:
+                log.warning("VDM position/velocity reset by the GNSS rejection recovery "
+                            "(GiiNav agreed): %d so far", recovered)  # fmt: skip
+            self.counters["recovered"] = recovered
+            self.counters["recovery_refused"] = self.agreement.refused["disagrees"]
+            self.counters["recovery_no_giinav"] = self.agreement.refused["no_giinav"]
         self.metrics["pending"] = float(len(getattr(self, "pending", ())))
         return super().status()
 

@@ -16,9 +16,10 @@ from shared.service import alive_key
 from shared.zenoh_session import ZenohSettings
 
 
-def _open_client(ep: str) -> zenoh.Session | None:
+def _open_client(ep: str, certs: Path | None = None) -> zenoh.Session | None:
+    tls = {} if certs is None else {"tls_dir": str(certs), "identity": "ground"}
     try:
-        return zenoh.open(ZenohSettings(mode="client", connect=(ep,)).to_config())
+        return zenoh.open(ZenohSettings(mode="client", connect=(ep,), **tls).to_config())
     except zenoh.ZError:
         return None  # the router is not listening yet
 
@@ -66,9 +67,10 @@ def test_router_uses_a_given_config_as_written() -> None:
     build_parser(p)
     conf = router_settings(p.parse_args(["--zenoh-config", str(DEPLOYED)])).to_config()
     assert json.loads(conf.get_json("listen/endpoints")) == [
-        "tcp/127.0.0.1:7447",
-        "tcp/0.0.0.0:7448",
+        "tls/127.0.0.1:7447",
+        "tls/0.0.0.0:7448",
     ]
+    assert json.loads(conf.get_json("access_control/enabled")) is True
     assert json.loads(conf.get_json("mode")) == "router"
     assert conf.get_json("transport/link/rx/max_message_size") == "131072"
     # a flag given on the command line still overrides the file
@@ -79,24 +81,27 @@ def test_router_uses_a_given_config_as_written() -> None:
 
 
 def test_router_process_opens_every_listener_of_its_file(tmp_path: Path) -> None:
-    """The deployed file with its two ports moved to free ones: a client reaches the router on
-    both (before the fix the second, ground-link listener never opened)."""
+    """The deployed file with its two ports moved to free ones (and its certificates in a
+    temporary directory): a certified client reaches the router on both (before the fix the
+    second, ground-link listener never opened)."""
+    from services.router import secure_args
+    from shared.certs import make_all
+
+    make_all(tmp_path, ("router", "ground"))
     onboard, ground = free_port(), free_port()
-    text = DEPLOYED.read_text().replace(":7447", f":{onboard}").replace(":7448", f":{ground}")
-    cfg = tmp_path / "router.json5"
-    cfg.write_text(text.replace("0.0.0.0", "127.0.0.1"))
+    eps = [f"tls/127.0.0.1:{onboard}", f"tls/127.0.0.1:{ground}"]
     env = dict(os.environ, PYTHONPATH=str(REPO))
     router = subprocess.Popen(
-        [sys.executable, "-m", "services.router", "--zenoh-config", str(cfg)],
+        [sys.executable, "-m", "services.router", *secure_args(tmp_path, eps)],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
     )  # fmt: skip
     try:
         for port in (onboard, ground):
             got: list[zenoh.Session] = []
-            ep = f"tcp/127.0.0.1:{port}"
-            assert wait_for(lambda ep=ep, got=got: bool(got) or _keep(got, _open_client(ep)), 20), (
-                port
-            )
+            ep = f"tls/localhost:{port}"
+            assert wait_for(
+                lambda ep=ep, got=got: bool(got) or _keep(got, _open_client(ep, tmp_path)), 20
+            ), port
             got[0].close()
     finally:
         rc, err = stop_service(router)
