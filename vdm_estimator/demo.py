@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     if args.offline:
         nav = ["navigate", str(flight), "--config", scenario.platform, "-o", str(sol)]
         print(f"$ vdmnav {' '.join(nav)}", flush=True)
-        if main(nav) != 0:
+        if main(nav) not in (0, 2):  # 2: navigated, but the VDM was unhealthy (printed)
             return 1
         extra = ""
     else:

@@ -60,7 +60,9 @@ def run_case(
         if _cli(argv + list(case.sim_args)) != 0:
             raise RuntimeError(f"simulate failed for {case.label}")
     t = time.perf_counter()
-    if _cli(["navigate", str(flight), "--config", case.config, "-o", str(sol), *case.nav_args]):
+    # exit 2: navigated, but a VDM run was unhealthy most of the flight (reported, kept)
+    if _cli(["navigate", str(flight), "--config", case.config, "-o", str(sol), *case.nav_args]) \
+            not in (0, 2):  # fmt: skip
         raise RuntimeError(f"navigate failed for {case.label}")
     nav_s = time.perf_counter() - t
     argv = ["evaluate", str(sol), "--reference", str(flight), "--json", str(res)]
