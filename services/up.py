@@ -3,7 +3,10 @@
 Starts, as subprocesses, the onboard router (``tcp/127.0.0.1:<port>``), then the recorder,
 GCS bridge (writing an ``.rrd``), time sync, GiiNav and the VDM estimator as peers of it; waits
 for their liveliness tokens; then ingest replaying a flight or flying the live simulator
-(``--sim SCENARIO``) at ``--speed``. Ctrl-C / SIGTERM
+(``--sim SCENARIO``) at ``--speed``. While it runs, a child that dies is restarted with
+back-off, and one that keeps dying fails ``up`` (``services.supervise``; ingest, whose end is the
+replay's, is not restarted: a non-zero exit of it fails ``up``). ``--no-record`` starts no
+recorder. Ctrl-C / SIGTERM
 stops everything (SIGTERM to each, in reverse start order, router last). With
 ``--exit-after-replay`` it stops by itself once the replay is over and the estimators have
 drained their inboxes.
@@ -26,6 +29,7 @@ from typing import Any
 
 import zenoh
 
+from services.supervise import GiveUp, RestartBook, RestartPolicy
 from shared import keys
 from shared.messages import Status, decode
 from shared.zenoh_session import ZenohSettings
@@ -60,6 +64,8 @@ class GraphOptions:
     sim: str | None = None  # live-simulator scenario ingest flies instead of a replay
     seed: int = 0  # its seed
     duration_s: float | None = None  # its duration [s] (None: the scenario's)
+    recorder: bool = True  # start the recorder (``--no-record``: not)
+    restart: RestartPolicy = field(default_factory=RestartPolicy)
 
     def __post_init__(self) -> None:
         if (self.flight is None) == (self.sim is None):
@@ -104,7 +110,8 @@ def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:
         return name, argv + o.extra.get(name, [])
 
     out = [("router", [py, "-m", "services.router", "--listen", ep])]
-    out.append(svc("recorder", "-o", str(o.record)))
+    if o.recorder:
+        out.append(svc("recorder", "-o", str(o.record)))
     out.append(svc("gcs_bridge", "--rrd", str(o.rrd)))
     if o.cc == "sync":
         out.append(svc("time_sync"))
@@ -124,12 +131,21 @@ class Graph:
         self.procs: dict[str, subprocess.Popen[bytes]] = {}
         self.codes: dict[str, int] = {}
         self.session: zenoh.Session | None = None
+        self.book = RestartBook(options.restart)
+        self.failure: str | None = None  # why the supervisor gave up (``up`` then fails)
+        self._argv: dict[str, list[str]] = {}
+        self._env: dict[str, str] = {}
+        self._lock = threading.Lock()  # procs, against the supervisor thread
+        self._stopping = threading.Event()
+        self._stop: threading.Event | None = None
+        self._supervisor: threading.Thread | None = None
 
     def start(self, stop: threading.Event | None = None, timeout_s: float = 60.0) -> None:
         """Start the router and peers, wait for their tokens, then start ingest."""
         self.o.out_dir.mkdir(parents=True, exist_ok=True)
+        self._stop = stop
         cmds = commands(self.o)
-        env = dict(os.environ, PYTHONPATH=str(REPO))
+        env = self._env = dict(os.environ, PYTHONPATH=str(REPO))
         for name, argv in cmds[:-1]:
             self._spawn(name, argv, env)
             if name == "router":
@@ -147,15 +163,58 @@ class Graph:
         if missing:
             raise RuntimeError(f"up: services not alive after {timeout_s:.0f} s: {sorted(missing)}")
         self._spawn(*cmds[-1], env)
+        self._supervisor = threading.Thread(target=self._supervise, name="up-supervisor",
+                                            daemon=True)  # fmt: skip
+        self._supervisor.start()
 
-    def _spawn(self, name: str, argv: list[str], env: dict[str, str]) -> None:
-        logf = open(self.o.out_dir / f"{name}.log", "wb")  # noqa: SIM115 (kept for the process)
+    def _spawn(self, name: str, argv: list[str], env: dict[str, str], mode: str = "wb") -> None:
+        logf = open(self.o.out_dir / f"{name}.log", mode)  # noqa: SIM115 (kept for the process)
         nice = self.o.nice if name in PRIORITY else 0
+        self._argv[name] = argv
         self.procs[name] = subprocess.Popen(
             argv, cwd=REPO, env=env, stdout=logf, stderr=logf,
             preexec_fn=(lambda: os.setpriority(os.PRIO_PROCESS, 0, nice)) if nice else None,
         )  # fmt: skip
+        logf.close()  # the child has its own descriptor
+        self.book.started(name, time.monotonic())
         log.info("started %s (pid %d)", name, self.procs[name].pid)
+
+    def _supervise(self, period_s: float = 0.2) -> None:
+        """Restart a child that died (after its back-off); give up on one that keeps dying
+        (``failure`` set, the stop event set: ``up`` then stops everything and fails). Ingest
+        is not restarted (a replay would start over): a non-zero exit of it is a failure."""
+        due: dict[str, float] = {}  # restart time of the dead children
+        while not self._stopping.wait(period_s):
+            now = time.monotonic()
+            with self._lock:
+                if self._stopping.is_set():
+                    return
+                for name, p in self.procs.items():
+                    code = p.poll()
+                    if code is None or name in due or (name == "ingest" and code == 0):
+                        continue
+                    where = self.o.out_dir / f"{name}.log"
+                    if name == "ingest":
+                        self._give_up(f"ingest exited with code {code} (see {where})")
+                        return
+                    try:
+                        delay = self.book.died(name, code, now)
+                    except GiveUp as exc:
+                        self._give_up(f"{exc} (see {where})")
+                        return
+                    log.warning("%s (pid %d) died with exit code %d; restarting it in %.1f s "
+                                "(restart #%d; see %s)", name, p.pid, code, delay,
+                                self.book.restarts[name], where)  # fmt: skip
+                    due[name] = now + delay
+                for name in [n for n, t in due.items() if t <= now]:
+                    del due[name]
+                    self._spawn(name, self._argv[name], self._env, mode="ab")
+
+    def _give_up(self, why: str) -> None:
+        self.failure = f"up: {why}"
+        log.error("%s", self.failure)
+        if self._stop is not None:
+            self._stop.set()
 
     def _check_running(self) -> None:
         for name, p in self.procs.items():
@@ -186,7 +245,7 @@ class Graph:
         drain their inbox."""
         p = self.procs["ingest"]
         end = time.monotonic() + timeout_s
-        while p.poll() is None and time.monotonic() < end:
+        while p.poll() is None and time.monotonic() < end and self.failure is None:
             if stop is not None and stop.is_set():
                 return False
             time.sleep(0.2)
@@ -203,7 +262,7 @@ class Graph:
                 now[n] = -1 if st is None or busy else st.counters["received"]
             idle = idle + 1 if now == last and -1 not in now.values() else 0
             last = now
-        return idle >= 3
+        return idle >= 3 and self.failure is None
 
     def dropped(self) -> dict[str, int]:
         """The ``dropped`` counter (inbox overflow) of every running service (-1: no status)."""
@@ -216,11 +275,16 @@ class Graph:
 
     def stop(self, timeout_s: float = 10.0) -> dict[str, int]:
         """SIGTERM every process in reverse start order; returns their exit codes."""
+        self._stopping.set()
+        if self._supervisor is not None and self._supervisor is not threading.current_thread():
+            self._supervisor.join()
         if self.session is not None:
             self.session.close()
             self.session = None
         for name in reversed(list(self.procs)):
             p = self.procs[name]
+            if name in self.codes:
+                continue  # stopped already
             if p.poll() is None:
                 p.send_signal(signal.SIGTERM)
             try:
@@ -255,6 +319,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--nice", type=int, default=0,
                    help="niceness of router, ingest, time sync, GiiNav, VDM (e.g. -10; < 0 needs "
                         "root or CAP_SYS_NICE)")  # fmt: skip
+    p.add_argument("--no-record", action="store_true", help="run without the recorder")
     p.set_defaults(func=run)
 
 
@@ -267,7 +332,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
                          args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
-                         sim=args.sim, seed=args.seed, duration_s=args.duration)  # fmt: skip
+                         sim=args.sim, seed=args.seed, duration_s=args.duration,
+                         recorder=not args.no_record)  # fmt: skip
     except (ValueError, KeyError) as exc:
         print(f"vdmnav up: {exc}", file=sys.stderr)
         return 2
@@ -280,6 +346,9 @@ def run(args: argparse.Namespace) -> int:
             stop.wait()
         codes = g.stop()
     print("up: stopped " + ", ".join(f"{n}={c}" for n, c in codes.items()))
+    if g.failure is not None:
+        print(g.failure, file=sys.stderr)
+        return 1
     return 0 if all(c == 0 for c in codes.values()) else 1
 
 

@@ -10,7 +10,10 @@ A :class:`Service` owns, for one process:
 - an inbox: subscriber callbacks only push ``(key, payload)`` into a bounded queue (a busy
   pure-Python thread delays callbacks, so callbacks stay tiny); the main thread drains it;
 - publishers that are reliable and block under congestion by default (sensors and commands must
-  not be dropped silently).
+  not be dropped silently);
+- systemd notifications (:mod:`shared.sd_notify`, when run under systemd): ``READY=1`` once
+  declared, ``WATCHDOG=1`` from the loop (with each status, at least every ``WatchdogSec``/2), so
+  a loop that hangs is restarted by systemd.
 
 :func:`main` is the thin process entry: parse shared arguments, install SIGTERM/SIGINT handlers
 that set a stop event, open the session (closed in ``finally``), call the service's
@@ -36,6 +39,7 @@ from shared import keys
 from shared.errors import run_guarded
 from shared.limits import BAD_ACTUATORS, BAD_SIGMA, OUT_OF_RANGE, SampleLimits, check
 from shared.messages import Message, MessageError, Status
+from shared.sd_notify import Notifier
 from shared.stamp_guard import FUTURE, StampGuard
 
 try:  # the fast codec (byte-identical, ~10x faster) when present
@@ -133,7 +137,12 @@ class Service:
         self._token = session.liveliness().declare_token(alive_key(self.name, self.vehicle))
         self._status_pub = session.declare_publisher(self._status_key)
         self._queryable = session.declare_queryable(self._status_key, self._on_query)
+        #: systemd notifications (``READY=1`` now, ``WATCHDOG=1`` from the loop's status)
+        self.notifier = Notifier()
+        self._next_watchdog = 0.0
+        self._stopped = False
         self.publish_status()
+        self.notifier.ready()
 
     # ---- keys and publishing -------------------------------------------------------------
     def key(self, suffix: str) -> str:
@@ -352,7 +361,13 @@ class Service:
         self._status_bytes = payload
         self._status_pub.put(payload)
         self._proc_sum, self._proc_n, self._proc_max = 0.0, 0, 0.0
-        self._next_status = time.monotonic() + STATUS_PERIOD_S
+        now = time.monotonic()
+        self._next_status = now + STATUS_PERIOD_S
+        period = self.notifier.watchdog_s
+        if period is not None and now >= self._next_watchdog:
+            # the loop runs (spin publishes status at least every STATUS_PERIOD_S): keep-alive
+            self.notifier.watchdog()
+            self._next_watchdog = now + min(period, STATUS_PERIOD_S)
 
     def _on_query(self, query: zenoh.Query) -> None:
         query.reply(self._status_key, self._status_bytes)
@@ -365,6 +380,10 @@ class Service:
 
     def close(self) -> None:
         """Publish a last status and undeclare everything (the session stays open)."""
+        if self.notifier.enabled and not self._stopped:
+            self.notifier.stopping()
+            self.notifier.close()
+        self._stopped = True
         if self.session.is_closed():
             return
         try:

@@ -94,7 +94,7 @@ class VdmService(Service):
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
-                     "recovered", "health_resets"):  # fmt: skip
+                     "recovered", "health_resets", "stale_init"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -124,6 +124,7 @@ class VdmService(Service):
             return
         if self.rm is None:
             self.pending.append((suffix, msg))
+            self.query_init()  # (a busy inbox starves tick(): a restarted VDM asks from here)
             self._try_build()
         else:
             self.feed(suffix, msg)
@@ -140,6 +141,14 @@ class VdmService(Service):
             return
         ho = split_at_handover(list(self.pending), self.init.t_ns)
         if ho.u0 is None:
+            first = self.pending[0][1].t_ns if self.pending else None
+            if first is not None and self.init.t_ns < first:
+                # a (re)started VDM got a hand-over state older than everything it has kept
+                # (GiiNav lags, or its last fresh state is from before this start): ask again
+                log.info("VDM initial state (t_ns=%d) older than the first kept sample (t_ns=%d):"
+                         " asking GiiNav for a fresher one", self.init.t_ns, first)  # fmt: skip
+                self.count("stale_init")
+                self.init = None
             return  # the offline runner also waits for the first command
         t = time.perf_counter()
         nav = initial_state(self.init)
@@ -278,6 +287,12 @@ class VdmService(Service):
             self._held_since = self._held_since or now
             if now - self._held_since >= HOLD_MAX_S:
                 self.push_held()
+        self.query_init()
+
+    def query_init(self) -> None:
+        """Ask GiiNav's queryable for the (freshest) initial state, at most once per
+        ``INIT_QUERY_PERIOD_S``, until known: a VDM started or restarted after GiiNav published
+        it starts from there."""
         if self.init is not None or time.monotonic() < self._next_query:
             return
         self._next_query = time.monotonic() + INIT_QUERY_PERIOD_S

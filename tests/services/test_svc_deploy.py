@@ -71,15 +71,64 @@ def test_realtime_chain_runs_at_raised_priority() -> None:
             assert nice is None, unit.name
 
 
+def test_units_run_unprivileged_hardened_and_watched() -> None:
+    """Every unit: a non-root user, the hardening of issue 15, a writable numba cache; every
+    unit but the router's (no ``shared.service`` loop) notifies readiness and keep-alives."""
+    for unit in SERVICES:
+        sv = parse(unit)["Service"]
+        assert sv["User"] == "vdmnav" and sv["Group"] == "vdmnav", unit.name
+        for key, value in (("ProtectSystem", "strict"), ("ProtectHome", "yes"),
+                           ("NoNewPrivileges", "yes"), ("PrivateTmp", "yes"),
+                           ("CapabilityBoundingSet", "")):  # fmt: skip
+            assert sv[key] == value, (unit.name, key)
+        env = dict(e.split("=", 1) for e in sv["Environment"].split())
+        cache = env["NUMBA_CACHE_DIR"]
+        assert cache.startswith("/var/cache/" + sv["CacheDirectory"] + "/"), unit.name
+        assert "MemoryDenyWriteExecute" not in sv  # numba's JIT needs W+X pages
+        if unit.name == "vdmnav-router.service":
+            assert sv["Type"] == "simple" and "WatchdogSec" not in sv
+        else:
+            assert sv["Type"] == "notify" and sv["NotifyAccess"] == "main", unit.name
+            assert 10 <= int(sv["WatchdogSec"]) <= 120, unit.name
+    rec = parse(DEPLOY / "systemd" / "vdmnav-recorder.service")["Service"]
+    env = (DEPLOY / "vdmnav.env").read_text()
+    assert f"\nVDMNAV_RECORD_DIR={rec['ReadWritePaths']}\n" in env
+    assert rec["ReadWritePaths"] == "/var/lib/" + rec["StateDirectory"]
+    router = parse(DEPLOY / "systemd" / "vdmnav-router.service")["Unit"]
+    assert router["Wants"] == router["After"] == "network-online.target"
+
+
 @pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="no systemd-analyze here")
-def test_systemd_analyze_verify_is_clean(tmp_path: Path) -> None:
-    # install-time paths -> this checkout, so ExecStart and EnvironmentFile resolve
+def test_systemd_analyze_security_scores_below_4(tmp_path: Path) -> None:
+    """``systemd-analyze security --offline`` exposure of every unit (issue 15: below 4; 9.6
+    before the hardening)."""
+    installed(tmp_path)
+    for unit in SERVICES:
+        r = subprocess.run(
+            ["systemd-analyze", "security", "--offline=true", "--no-pager",
+             str(tmp_path / unit.name)],
+            capture_output=True, text=True, timeout=60,
+            env=dict(os.environ, SYSTEMD_UNIT_PATH=f"{tmp_path}:"),
+        )  # fmt: skip
+        if "--offline" in r.stderr and "unrecognized" in r.stderr:
+            pytest.skip("systemd-analyze without --offline (systemd < 250)")
+        score = r.stdout.rsplit("exposure level for", 1)[-1].split(":", 1)[1].split()[0]
+        assert float(score) < 4.0, (unit.name, score)
+
+
+def installed(tmp_path: Path) -> None:
+    """The units with install-time paths -> this checkout (ExecStart, EnvironmentFile resolve)."""
     for unit in UNITS:
         text = unit.read_text()
         text = text.replace("/opt/vdmnav/venv/bin/python", sys.executable)
         text = text.replace("/etc/vdmnav/vdmnav.env", str(DEPLOY / "vdmnav.env"))
         text = text.replace("/opt/vdmnav/src", str(REPO))
         (tmp_path / unit.name).write_text(text)
+
+
+@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="no systemd-analyze here")
+def test_systemd_analyze_verify_is_clean(tmp_path: Path) -> None:
+    installed(tmp_path)
     env = dict(os.environ, SYSTEMD_UNIT_PATH=f"{tmp_path}:")
     r = subprocess.run(
         ["systemd-analyze", "verify", "--man=no", *sorted(str(p) for p in tmp_path.iterdir())],
