@@ -19,7 +19,7 @@ from services.supervise import GiveUp, RestartBook, RestartPolicy
 from services.up import Graph, GraphOptions
 from shared import keys
 
-DURATION_S, SPEED, KILL_AFTER_S = 90.0, 2.0, 10.0
+DURATION_S, SPEED, KILL_AFTER_S = 90.0, 4.0, 10.0
 
 
 def test_back_off_doubles_resets_when_stable_and_gives_up_on_a_burst() -> None:
