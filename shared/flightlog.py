@@ -12,6 +12,7 @@ readable, and decodes each stream column-wise (:mod:`shared.flightlog_columns`).
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -112,6 +113,22 @@ class FlightLogWriter:
             cid = self._mcap.register_channel(topic, MESSAGE_ENCODING, sid, {"kind": kind})
             self._channels[(suffix, kind)] = cid
         return cid
+
+    def flush(self) -> None:
+        """Write the open chunk (and everything buffered) to the file now: a process killed
+        afterwards loses nothing written before (``vdmnav log repair`` restores the summary).
+        An ``OSError`` (e.g. ENOSPC) propagates; the writer is then to be abandoned."""
+        with self._lock:
+            if not self._closed:
+                self._mcap.flush()
+
+    def abandon(self) -> None:
+        """Close the file without a summary after a write error (what was flushed stays
+        readable); never raises."""
+        with self._lock:
+            self._closed = True
+            with contextlib.suppress(OSError):
+                self._file.close()
 
     def close(self) -> None:
         """Write the summary and close the file (idempotent)."""

@@ -33,6 +33,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "services.giinav",
     "services.vdm",
     "services.up",
+    "shared.flightlog_repair",
     "vdm_estimator.giinav.bench",
 )
 

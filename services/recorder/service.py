@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import zenoh
 
+from services.recorder.sink import FLUSH_S, RETRY_S, RotatingSink
 from shared import keys
-from shared.flightlog import FlightInfo, FlightLogWriter
+from shared.flightlog import FlightInfo
+from shared.messages import Status
 from shared.service import WRONG_KIND, Service, ServiceConfig, gps_now_ns
 
 log = logging.getLogger(__name__)
@@ -42,13 +45,15 @@ def expected_kind(suffix: str) -> str | None:
 
 
 class Recorder(Service):
-    """Writes the inbox into a :class:`FlightLogWriter`."""
+    """Writes the inbox into a :class:`RotatingSink` (counters ``written``, ``unwritten``:
+    samples a full disk or an unwritable directory cost, ``file_failures``, ``files``)."""
 
-    def __init__(self, session: zenoh.Session, config: ServiceConfig, writer: FlightLogWriter):
+    def __init__(self, session: zenoh.Session, config: ServiceConfig, sink: RotatingSink):
         super().__init__(session, config)
-        self.writer = writer
+        self.sink = sink
         self.by_stamp = config.get("log_time", "arrival") == "stamp"
-        self.counters["written"] = 0
+        for name in ("written", "unwritten", "file_failures", "files"):
+            self.counters[name] = 0
         self.kinds: dict[str, str] = {}  # kind of each key recorded so far
         self.subscribe("**")
 
@@ -68,8 +73,21 @@ class Recorder(Service):
             return
         now = gps_now_ns()
         log_ns = msg.t_ns if self.by_stamp and msg.t_ns > 0 else now
-        self.writer.write_payload(suffix, msg.KIND, payload, log_ns, max(msg.t_ns, 0))
-        self.counters["written"] += 1
+        self.sink.write(suffix, msg.KIND, payload, log_ns, max(msg.t_ns, 0))
+        self._sync_counters()
+
+    def _sync_counters(self) -> None:
+        sink = getattr(self, "sink", None)  # status is first published by the base constructor
+        if sink is not None:
+            self.counters["written"] = sink.written
+            self.counters["unwritten"] = sink.unwritten
+            self.counters["file_failures"] = sink.failures
+            self.counters["files"] = len(sink.files)
+
+    def status(self) -> Status:
+        """Status with the sink's counts."""
+        self._sync_counters()
+        return super().status()
 
 
 def output_path(template: str) -> str:
@@ -79,23 +97,33 @@ def output_path(template: str) -> str:
 
 
 def run(config: ServiceConfig, session: zenoh.Session) -> None:
-    """Record until the stop event; the file is finished (summary written) on the way out."""
+    """Record until the stop event; the file is finished (summary written) on the way out.
+    A file that cannot be created or written does not stop the recorder (``RotatingSink``)."""
     out = config.get("output")
     if not out:
         raise ValueError("recorder: give -o FLIGHT (output .mcap path)")
-    out = output_path(str(out))
-    info = FlightInfo(
-        scenario=str(config.get("scenario", "recorded")),
-        platform=str(config.get("platform", "unknown")),
-        t0_ns=gps_now_ns(),
-        duration_s=0.0,
-        outages=(),
-        extra={"recorder": "vdmnav record", "vehicle": config.vehicle},
-    )
-    with (
-        FlightLogWriter(out, info, vehicle=config.vehicle) as writer,
-        Recorder(session, config, writer) as svc,
-    ):
-        svc.run_forever(svc.handle)
-        svc.spin(svc.handle, 0.0)
-        log.info("recorded %d samples into %s", svc.counters["written"], out)
+    path = Path(output_path(str(out)))
+
+    def info() -> FlightInfo:
+        return FlightInfo(
+            scenario=str(config.get("scenario", "recorded")),
+            platform=str(config.get("platform", "unknown")),
+            t0_ns=gps_now_ns(),
+            duration_s=0.0,
+            outages=(),
+            extra={"recorder": "vdmnav record", "vehicle": config.vehicle},
+        )
+
+    rotate = config.get("rotate_min")
+    sink = RotatingSink(path, info, config.vehicle,
+                        flush_s=float(config.get("flush_s", FLUSH_S)),
+                        retry_s=float(config.get("retry_s", RETRY_S)),
+                        rotate_s=None if not rotate else 60.0 * float(rotate))  # fmt: skip
+    try:
+        with Recorder(session, config, sink) as svc:
+            svc.run_forever(svc.handle, sink.poll)
+            svc.spin(svc.handle, 0.0)
+    finally:
+        sink.close()
+    log.info("recorded %d samples into %s (%d not written)", sink.written,
+             ", ".join(map(str, sink.files)) or "no file", sink.unwritten)  # fmt: skip

@@ -10,7 +10,7 @@ import zenoh
 from svc_helpers import matching, wait_for
 
 from shared import keys
-from shared.flightlog import FlightInfo, FlightLogWriter, read_flight
+from shared.flightlog import FlightInfo, read_flight
 from shared.limits import load_limits
 from shared.messages import ControlCommand, GnssPos, ImuSample, Message, NavSolution, encode
 from shared.service import Service, ServiceConfig
@@ -81,14 +81,15 @@ def test_recorder_rejects_a_wrong_kind_on_a_key(
     session: zenoh.Session, client_settings: ZenohSettings, tmp_path: Path
 ) -> None:
     from services.recorder.service import Recorder
+    from services.recorder.sink import RotatingSink
 
     out = tmp_path / "rec.mcap"
     config = ServiceConfig(name="recorder", zenoh=client_settings)
     info = FlightInfo("recorded", "tp2", T0, 0.0, ())
+    sink = RotatingSink(out, lambda: info, keys.DEFAULT_VEHICLE)
     with (
-        FlightLogWriter(out, info) as writer,
         zenoh.open(client_settings.to_config()) as rec_s,
-        Recorder(rec_s, config, writer) as rec,
+        Recorder(rec_s, config, sink) as rec,
     ):
         th = threading.Thread(target=rec.run_forever, args=(rec.handle,))
         th.start()
@@ -110,6 +111,7 @@ def test_recorder_rejects_a_wrong_kind_on_a_key(
         finally:
             config.stop.set()
             th.join(5)
+            sink.close()
     log = read_flight(out)
     assert log.count(keys.IMU) == 10 and log.count("custom/x") == 1
     assert not log.errors
