@@ -163,6 +163,10 @@ class Graph:
         if missing:
             raise RuntimeError(f"up: services not alive after {timeout_s:.0f} s: {sorted(missing)}")
         self._spawn(*cmds[-1], env)
+        self.supervise()
+
+    def supervise(self) -> None:
+        """Start the supervisor thread (restarts, give-up: :meth:`_supervise`)."""
         self._supervisor = threading.Thread(target=self._supervise, name="up-supervisor",
                                             daemon=True)  # fmt: skip
         self._supervisor.start()

@@ -5,7 +5,9 @@ publishes again from a fresh GiiNav hand-over."""
 from __future__ import annotations
 
 import logging
+import os
 import signal
+import sys
 import threading
 import time
 from pathlib import Path
@@ -16,7 +18,7 @@ from svc_helpers import free_port, wait_for
 
 from services.demo_graph import NavCollector
 from services.supervise import GiveUp, RestartBook, RestartPolicy
-from services.up import Graph, GraphOptions
+from services.up import Graph, GraphOptions, commands
 from shared import keys
 
 DURATION_S, SPEED, KILL_AFTER_S = 90.0, 4.0, 10.0
@@ -93,3 +95,50 @@ def test_killed_vdm_is_restarted_and_the_navigation_resumes(
     t = np.array([m.t_ns for m in after])
     assert np.all(np.diff(t) == 10_000_000)  # every 100-Hz epoch from the resumption on
     assert f"vdm (pid {old.pid}) died with exit code -9; restarting it" in caplog.text
+
+
+def _graph(tmp_path: Path, **policy: float) -> Graph:
+    o = GraphOptions(None, tmp_path, sim="short", recorder=False,
+                     restart=RestartPolicy(**policy))  # type: ignore[arg-type]  # fmt: skip
+    return Graph(o)
+
+
+def test_a_child_that_keeps_dying_fails_up_with_its_name(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """The real supervisor on real processes: one exits with 3 at once, every time."""
+    stop = threading.Event()
+    g = _graph(tmp_path, first_delay_s=0.05, max_delay_s=0.1, burst=3, interval_s=60.0)
+    g._stop = stop
+    with caplog.at_level(logging.INFO, logger="services.up"):
+        g._spawn("vdm", [sys.executable, "-c", "import sys; sys.exit(3)"], dict(os.environ))
+        g._spawn("giinav", [sys.executable, "-c", "import time; time.sleep(60)"], dict(os.environ))
+        g.supervise()
+        assert stop.wait(30), "up did not give up"
+        codes = g.stop()
+    assert g.failure == (f"up: vdm died 3 times within 60 s (last exit code 3): giving up "
+                         f"(see {tmp_path / 'vdm.log'})")  # fmt: skip
+    assert g.book.restarts == {"vdm": 2}
+    assert caplog.text.count("died with exit code 3; restarting it") == 2
+    assert codes["giinav"] == 0 or codes["giinav"] == -signal.SIGTERM  # stopped by up
+
+
+def test_ingest_is_not_restarted_and_its_failure_fails_up(tmp_path: Path) -> None:
+    stop = threading.Event()
+    g = _graph(tmp_path)
+    g._stop = stop
+    g._spawn("ingest", [sys.executable, "-c", "import sys; sys.exit(0)"], dict(os.environ))
+    g.supervise()
+    g.procs["ingest"].wait(30)
+    assert not stop.wait(1.0)  # a finished replay is no failure
+    g._spawn("ingest", [sys.executable, "-c", "import sys; sys.exit(2)"], dict(os.environ))
+    assert stop.wait(30)
+    g.stop()
+    assert g.failure is not None and g.failure.startswith("up: ingest exited with code 2")
+    assert g.book.restarts == {}
+
+
+def test_no_record_starts_no_recorder(tmp_path: Path) -> None:
+    names = [n for n, _ in commands(GraphOptions(None, tmp_path, sim="short", recorder=False))]
+    assert "recorder" not in names and names[0] == "router" and names[-1] == "ingest"
+    assert "recorder" in [n for n, _ in commands(GraphOptions(None, tmp_path, sim="short"))]
