@@ -20,6 +20,8 @@ from types import TracebackType
 from typing import Any
 
 import numpy as np
+from mcap.data_stream import RecordBuilder
+from mcap.records import Channel, Schema
 from mcap.writer import CompressionType, Writer
 
 from shared import flightlog_codec as codec
@@ -68,6 +70,7 @@ class FlightLogWriter:
         self._schemas: dict[str, int] = {}
         self._channels: dict[tuple[str, str], int] = {}
         self._seq = 0
+        self._new_records: list[Schema | Channel] = []  # declared since the last flush
         self._lock = threading.Lock()
         self._closed = False
 
@@ -107,11 +110,15 @@ class FlightLogWriter:
             sid = self._schemas.get(kind)
             if sid is None:
                 cls = MESSAGE_TYPES[kind]
-                sid = self._mcap.register_schema(kind, SCHEMA_ENCODING, codec.schema_bytes(cls))
+                data = codec.schema_bytes(cls)
+                sid = self._mcap.register_schema(kind, SCHEMA_ENCODING, data)
                 self._schemas[kind] = sid
+                self._new_records.append(Schema(sid, data, SCHEMA_ENCODING, kind))
             topic = keys.key(suffix, self.vehicle)
-            cid = self._mcap.register_channel(topic, MESSAGE_ENCODING, sid, {"kind": kind})
+            meta = {"kind": kind}
+            cid = self._mcap.register_channel(topic, MESSAGE_ENCODING, sid, meta)
             self._channels[(suffix, kind)] = cid
+            self._new_records.append(Channel(cid, topic, MESSAGE_ENCODING, meta, sid))
         return cid
 
     def flush(self) -> None:
@@ -121,6 +128,20 @@ class FlightLogWriter:
         with self._lock:
             if not self._closed:
                 self._mcap.flush()
+                self._redeclare()
+
+    def _redeclare(self) -> None:
+        """After a flush (at a record boundary): the schemas and channels first declared in the
+        chunks just written, again as standalone records, so that a damaged chunk costs only
+        its own messages (a reader keeps a channel wherever its record appears)."""
+        if not self._new_records:
+            return
+        rb = RecordBuilder()
+        for rec in self._new_records:
+            rec.write(rb)
+        self._new_records = []
+        self._file.write(rb.end())
+        self._file.flush()
 
     def abandon(self) -> None:
         """Close the file without a summary after a write error (what was flushed stays
@@ -137,6 +158,9 @@ class FlightLogWriter:
                 return
             self._closed = True
             try:
+                if self._new_records:  # channels of the last chunks, again before the summary
+                    self._mcap.flush()
+                    self._redeclare()
                 self._mcap.finish()
             finally:
                 self._file.close()

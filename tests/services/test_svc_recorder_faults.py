@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -21,7 +22,7 @@ from svc_helpers import REPO, query_status, spawn_service, wait_for
 
 from services.recorder.sink import RotatingSink, part_path
 from shared import keys
-from shared.flightlog import FlightInfo, FlightLogError, read_flight
+from shared.flightlog import FlightInfo, FlightLogError, FlightLogWriter, read_flight
 from shared.flightlog_repair import repair
 from shared.messages import ImuSample, encode
 
@@ -143,3 +144,33 @@ def test_repair_refuses_a_non_log_and_its_own_path(tmp_path: Path) -> None:
         repair(bad, tmp_path / "y.mcap")
     with pytest.raises(FlightLogError, match="another output path"):
         repair(bad, bad)
+
+
+def _first_chunk(buf: bytes) -> tuple[int, int]:
+    """(body offset, length) of the first chunk record of an MCAP file."""
+    pos = len(b"\x89MCAP0\r\n")
+    while True:
+        opcode, length = struct.unpack_from("<BQ", buf, pos)
+        if opcode == 0x06:
+            return pos + 9, length
+        pos += 9 + length
+
+
+def test_a_damaged_first_chunk_costs_only_its_own_messages(tmp_path: Path) -> None:
+    """Channels are declared again after the chunk that first carried them."""
+    path = tmp_path / "rec.mcap"
+    with FlightLogWriter(path, INFO) as w:
+        for i in range(100):
+            w.write_payload(keys.IMU, "imu", imu(i), T0 + i, T0 + i)
+        w.flush()
+        for i in range(100, 250):
+            w.write_payload(keys.IMU, "imu", imu(i), T0 + i, T0 + i)
+    assert seeking_count(path) == 250  # the repeated records are valid MCAP
+    buf = bytearray(path.read_bytes())
+    body, length = _first_chunk(bytes(buf))
+    for k in range(body + length // 2, body + length // 2 + 16):
+        buf[k] ^= 0xFF
+    path.write_bytes(bytes(buf))
+    log = read_flight(path)
+    assert log.count(keys.IMU) == 150
+    assert any("chunk" in e for e in log.errors), log.errors
