@@ -34,6 +34,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "services.vdm",
     "services.up",
     "shared.certs",
+    "shared.flightlog_repair",
     "vdm_estimator.giinav.bench",
 )
 
