@@ -87,12 +87,13 @@ def test_unknown_keys_and_units_name_the_key(edit: Any, match: str) -> None:
 def test_tuning_is_read_by_the_one_loader() -> None:
     data = _raw()
     data["filter"]["wind_model"]["horizontal_sigma"]["value"] = 1.7
+    data["filter"]["coefficient_model"]["tau_s"]["value"] = 123.0
     data["filter"]["health"] = {
         "every": {"value": 3, "unit": "-", "description": "d"},
         "alpha_max": {"value": 0.4, "unit": "rad", "description": "d"},
     }
     t = parse_platform_config(data, "cfg.yaml").tuning
-    assert t.wind.horizontal_sigma == 1.7 and t.coef.tau_s == 600.0
+    assert t.wind.horizontal_sigma == 1.7 and t.coef.tau_s == 123.0
     assert t.health.every == 3 and t.health.alpha_max == 0.4
     assert {f.name for f in dataclasses.fields(HealthLimits)} == set(HEALTH_UNITS)
     data["filter"]["recovery"]["after_s"]["value"] = "soon"
