@@ -56,6 +56,12 @@ def test_initial_state_without_airspeed_has_zero_wind_large_sigma() -> None:
     x, P = initial_state(pl, Nav(), np.array([0.5, 0, 0, 0]))
     s = pl.layout.sdx("wind")
     assert np.all(x[pl.layout.sx("wind")] == 0.0)
-    assert np.allclose(np.diag(P[s, s]), cfg.filter.init_wind_sigma**2)
+    # the mean wind takes the initial sigma; the horizontal wind adds the gust's (independent)
+    w2, g2 = cfg.filter.init_wind_sigma**2, cfg.tuning.wind.horizontal_sigma**2
+    assert np.allclose(np.diag(P[s, s]), [w2 + g2, w2 + g2, w2])
+    m = pl.layout.sdx("wind_mean")
+    assert np.allclose(P[m, m], w2 * np.eye(2))
+    assert np.allclose(P[s.start : s.start + 2, m], w2 * np.eye(2))
+    assert np.all(x[pl.layout.sx("wind_mean")] == 0.0)
     with pytest.raises(ValueError, match="command has shape"):
         initial_state(pl, Nav(), np.zeros(3))

@@ -28,8 +28,9 @@ def test_layout_sizes_match_the_paper() -> None:
     from vdm_estimator.generated import concordes_full, concordes_reduced, tp2_full, tp2_reduced
 
     sizes = [(m.N_X, m.N_DX) for m in (tp2_full, tp2_reduced, concordes_full, concordes_reduced)]
-    # ConcordeS: 14 coefficients and 3 actuators [n, dL, dR] -> 39/38 full, 25/24 reduced
-    assert sizes == [(47, 46), (26, 25), (39, 38), (25, 24)]
+    # the paper's TP2 47/46 -> 26/25 plus the mean wind (2) and the baro offset (1) of round 5;
+    # ConcordeS: 14 coefficients and 3 actuators [n, dL, dR] -> 39/38 full, 25/24 reduced, + 3
+    assert sizes == [(50, 49), (29, 28), (42, 41), (28, 27)]
     assert tp2_reduced.P_NAMES[-21:] == tp2_full.COEF_NAMES
     assert tp2_full.COEF_NAMES[:4] == ("C_FT1", "C_FT2", "C_FT3", "C_Fx1")
     assert tp2_full.P_NAMES[:12] == (

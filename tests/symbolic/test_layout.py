@@ -39,6 +39,6 @@ def test_slices_and_errors() -> None:
     with pytest.raises(KeyError, match="no state block 'att'"):
         lay.sx("att")
     with pytest.raises(ValueError, match="dx has shape"):
-        lay.retract(np.zeros(47), np.zeros(47))
+        lay.retract(np.zeros(lay.n_x), np.zeros(lay.n_x))
     with pytest.raises(ValueError, match="unknown model"):
         load_model("tp3", "full")
