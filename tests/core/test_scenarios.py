@@ -126,13 +126,6 @@ def test_nees_consistent_with_gnss(flight: SyntheticFlight) -> None:
     assert 0.1 < mean_per_dof < 3.0, mean_per_dof
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="round-5 regression, cause not isolated: on this still-air synthetic flight the VDM's "
-    "worst outage error is 4.87 m against coasting 7.78 m (limit 2.72 m; round 4: 1.26 m); not "
-    "from the baro, the health monitor or the warm-up (measured); the coefficient hold while "
-    "coasting accounts for 4.35 -> 4.87 m (docs/results.md, round 5)",
-)
 def test_outage_drift_far_below_inertial_coasting(flight: SyntheticFlight, tmp_path: Path) -> None:
     # Given GiiNav and the VDM filter (handed over at ~43 s) on the same flight, GNSS withheld
     # for 25 s from 70 s (a short stand-in for the paper's 5 min after 10 min); the flight is in

@@ -2,7 +2,8 @@
 
 The truth state is integrated with RK4 at the filter period, driven by a simple autopilot (speed
 PI on throttle, altitude/pitch and bank/roll PD loops, yaw damper) flying gentle S-turns in a
-constant wind; sensors are the generated observations plus white noise and constant IMU biases.
+constant wind (the mean-wind state equal to it, so the gust model keeps it); sensors are the
+generated observations plus white noise and constant IMU biases.
 This is *not* the evaluation simulator (``vdm_estimator/sim``): it only needs to be cheap,
 deterministic and consistent with the filter's model, so filter behaviour (back-propagation,
 outages, reduction, NEES) can be tested in seconds.
@@ -80,6 +81,7 @@ def simulate(
     x[L.sx("quat")] = quat_from_euler(0.0, 0.03, 0.0)
     x[L.sx("vel")] = [V0 + wind_n[0], wind_n[1], 0.0]
     x[L.sx("wind")] = wind_n
+    x[L.sx("wind_mean")] = wind_n[:2]  # the gust model decays to the mean: constant wind
     prior = {c.name: c.value for c in pl.cfg.coefficients}
     x[L.sx("coef")] = [prior[n] for n in pl.model.coef_names]
     x[L.sx("act")] = [
