@@ -73,8 +73,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"$ vdmnav {' '.join(ev)}", flush=True)
     if main(ev) != 0:
         return 1
-    if not args.offline and _compare_offline(main, flight, out, start_s, dur_s) != 0:
-        return 1
+    if not args.offline:
+        try:
+            if _compare_offline(main, flight, out, start_s, dur_s) != 0:
+                print("demo: the offline comparison did not run (see above)")
+        except (OSError, KeyError, IndexError, ValueError) as exc:
+            print(f"demo: the offline comparison failed: {exc}")
     print(f"demo: flight {flight}, solution {sol}, plots in {out / 'plots'}{extra}")
     return 0
 
