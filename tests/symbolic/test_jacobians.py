@@ -97,7 +97,8 @@ def test_G_is_the_documented_noise_input(model: Model) -> None:
         x[lay.sx("quat")]
     )
     pairs = [("omega", "ang_acc"), ("act", "act"), ("wind", "wind"), ("bias_f", "bias_f"),
-             ("bias_w", "bias_w")]  # fmt: skip
+             ("bias_w", "bias_w"), ("wind_mean", "wind_mean"),
+             ("baro_bias", "baro_bias")]  # fmt: skip
     if "coef" in lay.error_blocks:
         pairs.append(("coef", "coef"))
     for blk, noise in pairs:
