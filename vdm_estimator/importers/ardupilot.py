@@ -17,7 +17,7 @@ from shared.flightlog import FlightInfo
 from vdm_estimator.importers import ardupilot_map as am
 from vdm_estimator.importers.ardupilot_read import read_ardupilot
 from vdm_estimator.importers.csv_tables import DataImportError
-from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_log
+from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_imported
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog import map_arg
 from vdm_estimator.importers.ulog_actuators import MapSpec
@@ -78,16 +78,7 @@ def import_ardupilot(
         if isinstance(exc, DataImportError):
             raise
         raise DataImportError(f"{p}: {exc}") from exc
-    imu_t = [t for sfx, _, t in items if sfx == keys.IMU]
-    info = FlightInfo(
-        "imported-ardupilot",
-        platform,
-        min(imu_t),
-        (max(imu_t) - min(imu_t)) * 1e-9,
-        outages,
-        extra={"source": str(p.resolve())},
-    )
-    write_log(out, info, items)
+    info = write_imported(out, "imported-ardupilot", platform, items, outages, p)
     return info, summary
 
 

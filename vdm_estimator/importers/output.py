@@ -16,6 +16,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from shared import keys
 from shared.flightlog import FlightInfo, FlightLogWriter
 from shared.messages import Message
 from vdm_estimator.config import ConfigError, load_platform_config
@@ -56,6 +57,23 @@ def write_log(out: str | Path, info: FlightInfo, items: Iterable[tuple[str, Mess
     with part_file(out) as tmp, FlightLogWriter(tmp, info) as w:
         for suffix, msg, t in items:
             w.write(suffix, msg, log_time_ns=t)
+
+
+def write_imported(
+    out: str | Path,
+    scenario: str,
+    platform: str,
+    items: list[tuple[str, Message, int]],
+    outages: tuple[tuple[float, float], ...],
+    source: Path,
+) -> FlightInfo:
+    """The flight info of an imported log (t0 and duration from its IMU samples), written with
+    ``items`` to ``out`` (:func:`write_log`); the caller checks there are IMU samples."""
+    imu_t = [t for sfx, _, t in items if sfx == keys.IMU]
+    info = FlightInfo(scenario, platform, min(imu_t), (max(imu_t) - min(imu_t)) * 1e-9, outages,
+                      extra={"source": str(source.resolve())})  # fmt: skip
+    write_log(out, info, items)
+    return info
 
 
 def fail(exc: Exception) -> int:

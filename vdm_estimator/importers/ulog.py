@@ -16,7 +16,7 @@ import numpy as np
 
 from shared.flightlog import FlightInfo
 from vdm_estimator.importers.csv_tables import DataImportError
-from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_log
+from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_imported
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog_actuators import MapSpec, parse_map
 from vdm_estimator.importers.ulog_map import UlogMapError, convert
@@ -77,18 +77,9 @@ def import_ulog(
         items = list(convert(data.topics, data.params, commands, overrides, summary))
     except UlogMapError as exc:
         raise DataImportError(f"{p}: {exc}") from exc
-    imu_t = [t for s, _, t in items if s == "sensor/imu"]
-    if not imu_t:
+    if not any(s == "sensor/imu" for s, _, _ in items):
         raise DataImportError(f"{p}: sensor_combined has no samples")
-    info = FlightInfo(
-        "imported-ulog",
-        platform,
-        min(imu_t),
-        (max(imu_t) - min(imu_t)) * 1e-9,
-        outages,
-        extra={"source": str(p.resolve())},
-    )
-    write_log(out, info, items)
+    info = write_imported(out, "imported-ulog", platform, items, outages, p)
     return info, summary
 
 
