@@ -106,23 +106,28 @@ def arrays(sols: list[NavSolution], vdm: bool) -> dict[str, np.ndarray]:
     return out
 
 
-def put_outage(session: zenoh.Session, vehicle: str, duration_s: float) -> None:
-    """The scripted outage: one reliable put on ``cmd/gnss_outage``."""
-    cmd = GnssOutageCommand(t_ns=0, source="demo_graph", active=True, duration_s=duration_s)
+def put_outage(
+    session: zenoh.Session, vehicle: str, duration_s: float, start_t_ns: int = 0
+) -> None:
+    """The scripted outage: one reliable put on ``cmd/gnss_outage`` (from flight time
+    ``start_t_ns``, 0 = on arrival)."""
+    cmd = GnssOutageCommand(t_ns=0, source="demo_graph", active=True, duration_s=duration_s,
+                            start_t_ns=start_t_ns)  # fmt: skip
     session.put(keys.key(keys.CMD_GNSS_OUTAGE, vehicle), encode(cmd),
                 congestion_control=zenoh.CongestionControl.BLOCK)  # fmt: skip
 
 
 def collect_with_outage(g: Graph, col: NavCollector, at_ns: int, outage_s: float) -> bool:
-    """Collect solutions while ingest runs; put an outage of ``outage_s`` flight seconds once the
-    flight clock reaches ``at_ns``. Returns whether it was put."""
+    """Collect solutions while ingest runs; an outage of ``outage_s`` flight seconds from flight
+    time ``at_ns`` is put as soon as the flight clock runs (scheduled, so its flight time does
+    not depend on how fast the put or the solutions travel). Returns whether it was put."""
     assert g.session is not None
     injected = False
     while g.procs["ingest"].poll() is None:
         time.sleep(0.01)
         col.drain()
-        if not injected and col.flight_ns >= at_ns:
-            put_outage(g.session, g.o.vehicle, outage_s)
+        if not injected and 0 < col.flight_ns < at_ns:
+            put_outage(g.session, g.o.vehicle, outage_s, at_ns)
             injected = True
     return injected
 

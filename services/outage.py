@@ -23,13 +23,17 @@ from shared.service import gps_now_ns
 from shared.zenoh_session import add_zenoh_args, open_session, settings_from_args
 
 
-def outage_command(active: bool, duration_s: float = 0.0, source: str = "cli") -> GnssOutageCommand:
-    """The command message (``duration_s`` 0 = until stopped)."""
+def outage_command(
+    active: bool, duration_s: float = 0.0, source: str = "cli", start_t_ns: int = 0
+) -> GnssOutageCommand:
+    """The command message (``duration_s`` 0 = until stopped; ``start_t_ns`` flight time it
+    starts at, 0 = on arrival)."""
     if duration_s < 0:
         raise ValueError(f"outage duration must be >= 0 s, got {duration_s}")
-    return GnssOutageCommand(
-        t_ns=gps_now_ns(), source=source, active=active, duration_s=float(duration_s)
-    )
+    if start_t_ns < 0:
+        raise ValueError(f"outage start time must be >= 0 ns, got {start_t_ns}")
+    return GnssOutageCommand(t_ns=gps_now_ns(), source=source, active=active,
+                             duration_s=float(duration_s), start_t_ns=int(start_t_ns))  # fmt: skip
 
 
 def send(
@@ -52,6 +56,8 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("action", choices=("start", "stop"))
     p.add_argument("--duration", type=float, default=0.0, help="seconds of outage (0 = until stop)")
+    p.add_argument("--at-ns", type=int, default=0,
+                   help="flight (GPS) time [ns] the outage starts at (0 = on arrival)")  # fmt: skip
     p.add_argument("--ack-timeout", type=float, default=5.0, help="seconds to wait for the answer")
     p.set_defaults(identity="ground")
 
@@ -65,7 +71,10 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Open a session, put the command, wait for ingest's answer, close."""
-    cmd = outage_command(args.action == "start", args.duration if args.action == "start" else 0.0)
+    start = args.action == "start"
+    cmd = outage_command(
+        start, args.duration if start else 0.0, start_t_ns=args.at_ns if start else 0
+    )
     acks: list[CommandAck] = []
 
     def on_ack(sample: zenoh.Sample) -> None:

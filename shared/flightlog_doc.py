@@ -68,6 +68,7 @@ FIELD_DOCS: dict[str, dict[str, str]] = {
     "gnss_outage": {
         "active": "withhold GNSS (true) or resume (false)",
         "duration_s": "outage length [s], 0 = until cleared",
+        "start_t_ns": "flight (GPS) time [ns] the outage starts at, 0 = on arrival",
     },
     "reduce_state": {},
     "cmd_ack": {

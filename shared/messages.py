@@ -169,11 +169,14 @@ class NavSolution(Message):
 
 @dataclass(frozen=True)
 class GnssOutageCommand(Message):
-    """Withhold GNSS from navigation (``active``) for ``duration_s`` (0 = until cleared)."""
+    """Withhold GNSS from navigation (``active``) for ``duration_s`` flight seconds (0 = until
+    cleared), from flight (GPS) time ``start_t_ns`` [ns] on (0 = from the command's arrival), so
+    a scripted outage starts at the same flight time however late the put is delivered."""
 
     KIND: ClassVar[str] = "gnss_outage"
     active: bool
     duration_s: float
+    start_t_ns: int = 0
 
 
 @dataclass(frozen=True)

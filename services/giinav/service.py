@@ -161,8 +161,11 @@ class GiiNavService(Service):
         return super().status()
 
     def _on_init_query(self, query: zenoh.Query) -> None:
-        # the freshest hand-over state (a restarted or health-reset VDM starts from the present)
-        data = self.fresh_init_bytes or self.init_bytes
+        # the hand-over state of the airborne event (what the offline runner starts from), or
+        # with ``?fresh=1`` the freshest one (a restarted or health-reset VDM that kept nothing
+        # from the event starts from the present)
+        fresh = query.parameters.get("fresh") == "1"
+        data = (self.fresh_init_bytes if fresh else None) or self.init_bytes
         if data is not None:
             query.reply(self.key(INIT_SUFFIX), data)
 

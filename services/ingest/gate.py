@@ -23,29 +23,40 @@ class OutageGate:
     routed, so ``duration_s`` counts flight seconds at any replay speed."""
 
     active: bool = False
+    from_ns: int = 0  # a scheduled outage withholds from this flight time on
     until_ns: int | None = None  # None: until cleared
     now_ns: int = 0
     started: int = 0
 
     def command(self, cmd: GnssOutageCommand) -> None:
-        """Apply a start (``active``, ``duration_s`` > 0 or 0 = until cleared) or stop command."""
+        """Apply a start (``active``, ``duration_s`` > 0 or 0 = until cleared, from
+        ``start_t_ns`` or now) or stop command. A start time already past counts from now."""
         if cmd.active:
             if cmd.duration_s < 0:
                 raise ValueError(f"gnss_outage.duration_s must be >= 0, got {cmd.duration_s}")
+            if cmd.start_t_ns < 0:
+                raise ValueError(f"gnss_outage.start_t_ns must be >= 0, got {cmd.start_t_ns}")
             self.active = True
             self.started += 1
+            self.from_ns = max(self.now_ns, cmd.start_t_ns)
             self.until_ns = (
-                self.now_ns + round(cmd.duration_s * NS_PER_S) if cmd.duration_s > 0 else None
+                self.from_ns + round(cmd.duration_s * NS_PER_S) if cmd.duration_s > 0 else None
             )
         else:
-            self.active, self.until_ns = False, None
+            self.active, self.from_ns, self.until_ns = False, 0, None
+
+    @property
+    def withholding(self) -> bool:
+        """Whether GNSS at the gate's clock is withheld (a scheduled start not yet reached is
+        not)."""
+        return self.active and self.now_ns >= self.from_ns
 
     def withhold(self, t_ns: int) -> bool:
         """Advance the clock to ``t_ns`` and tell whether GNSS at ``t_ns`` is withheld."""
         self.now_ns = max(self.now_ns, t_ns)
         if self.active and self.until_ns is not None and t_ns >= self.until_ns:
-            self.active, self.until_ns = False, None
-        return self.active
+            self.active, self.from_ns, self.until_ns = False, 0, None
+        return self.active and t_ns >= self.from_ns
 
 
 def route(suffix: str, t_ns: int, gate: OutageGate) -> tuple[str, ...]:

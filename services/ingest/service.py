@@ -44,8 +44,9 @@ class Ingest(Service):
         assert isinstance(cmd, GnssOutageCommand)
         self.gate.command(cmd)  # ValueError: rejected with its text
         self.counters["outages"] = self.gate.started
-        log.info("GNSS outage %s (%.1f s), command from %s at t_ns=%d",
-                 "on" if cmd.active else "off", cmd.duration_s, cmd.source, cmd.t_ns)  # fmt: skip
+        log.info("GNSS outage %s (%.1f s from t_ns=%d), command from %s at t_ns=%d",
+                 "on" if cmd.active else "off", cmd.duration_s, self.gate.from_ns, cmd.source,
+                 cmd.t_ns)  # fmt: skip
         return None
 
     def emit(self, suffix: str, msg: Message) -> None:
@@ -59,7 +60,7 @@ class Ingest(Service):
         for s in out:
             self.publish(s, msg)
         self.counters["published"] += 1
-        self.metrics["outage_active"] = float(self.gate.active)
+        self.metrics["outage_active"] = float(self.gate.withholding)
 
     def wait_for_subscribers(self, timeout_s: float) -> bool:
         """Wait until some subscriber matches the IMU key (at most ``timeout_s``)."""

@@ -97,6 +97,7 @@ class VdmService(Service):
         self.pending: deque[Item] = deque(maxlen=PENDING_MAX)
         self.now_ns = 0
         self._next_query = 0.0
+        self._want_fresh = False  # ask for the hand-over event's state, else the freshest
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
@@ -172,6 +173,7 @@ class VdmService(Service):
                          " asking GiiNav for a fresher one", self.init.t_ns, first)  # fmt: skip
                 self.count("stale_init")
                 self.init = None
+                self._want_fresh = True
             return  # the offline runner also waits for the first command
         t = time.perf_counter()
         nav = initial_state(self.init)
@@ -256,7 +258,7 @@ class VdmService(Service):
                     ", ".join(flag_names(hs.flags)), rm.t_ns)  # fmt: skip
         self.retired, self.rm, self.init, self.pred = rm, None, None, None
         self.held = []
-        self._next_query = 0.0
+        self._next_query, self._want_fresh = 0.0, True
         return True
 
     def push_held(self) -> None:
@@ -314,13 +316,16 @@ class VdmService(Service):
         self.query_init()
 
     def query_init(self) -> None:
-        """Ask GiiNav's queryable for the (freshest) initial state, at most once per
+        """Ask GiiNav's queryable for the initial state, at most once per
         ``INIT_QUERY_PERIOD_S``, until known: a VDM started or restarted after GiiNav published
-        it starts from there."""
+        it starts from there. First the airborne event's state (the offline runner's hand-over,
+        so a reply racing GiiNav's put agrees with it); the freshest one once that proved older
+        than everything kept, and after a health reset."""
         if self.init is not None or time.monotonic() < self._next_query:
             return
         self._next_query = time.monotonic() + INIT_QUERY_PERIOD_S
-        for reply in self.session.get(self.key(INIT_SUFFIX), timeout=0.2):
+        selector = self.key(INIT_SUFFIX) + ("?fresh=1" if self._want_fresh else "")
+        for reply in self.session.get(selector, timeout=0.2):
             if reply.ok is not None:
                 init = self.decode(reply.ok.payload.to_bytes(), "init query", VdmInit)
                 if isinstance(init, VdmInit):

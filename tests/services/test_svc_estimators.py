@@ -56,8 +56,8 @@ def test_graph_end_to_end(flight: Path, tmp_path: Path) -> None:
                     fake.put(keys.key(keys.IMU), b"\xc1garbage")
                     fake.put(keys.key(keys.GNSS_POS), b"\x80")
                 corrupted = True
-            if not injected and col.flight_ns - info.t0_ns >= OUTAGE_AT_S * 1e9:
-                put_outage(g.session, o.vehicle, OUTAGE_S)
+            if not injected and corrupted:  # scheduled: starts at its flight time exactly
+                put_outage(g.session, o.vehicle, OUTAGE_S, info.t0_ns + round(OUTAGE_AT_S * 1e9))
                 injected = True
         fake.close()
         assert g.wait_replay(stop)
@@ -78,7 +78,7 @@ def test_graph_end_to_end(flight: Path, tmp_path: Path) -> None:
     # the outage was applied: GNSS withheld for 5 s of flight at 5 Hz
     log = read_flight(o.record)
     withheld = log.count(keys.REFERENCE_GNSS_POS) - log.count(keys.GNSS_POS)
-    assert 24 <= withheld <= 26, withheld
+    assert withheld == 25, withheld
     assert all(np.all(np.isfinite(m.lla)) for m in vdm)
     _assert_equals_offline(flight, vdm)
     _assert_rrd(o.rrd)

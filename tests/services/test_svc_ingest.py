@@ -36,6 +36,19 @@ def test_gate_duration_counts_flight_time() -> None:
         g.command(GnssOutageCommand(0, "t", True, -1.0))
 
 
+def test_gate_scheduled_start_is_flight_time() -> None:
+    g = OutageGate()
+    route(keys.IMU, T0, g)
+    g.command(GnssOutageCommand(0, "t", True, 3.0, start_t_ns=T0 + 10 * S))
+    assert not g.withhold(T0 + 10 * S - 1) and not g.withholding  # before its start: GNSS flows
+    assert g.withhold(T0 + 10 * S) and g.withholding
+    assert g.withhold(T0 + 13 * S - 1) and not g.withhold(T0 + 13 * S)  # start + duration
+    g.command(GnssOutageCommand(0, "t", True, 1.0, start_t_ns=T0))  # already past: from now
+    assert g.withhold(T0 + 13 * S + 1) and not g.withhold(T0 + 14 * S)
+    with pytest.raises(ValueError, match="start_t_ns"):
+        g.command(GnssOutageCommand(0, "t", True, 1.0, start_t_ns=-1))
+
+
 def test_replay_with_outage_put(session: zenoh.Session, client_settings: ZenohSettings) -> None:
     col = StampCollector(session)  # kept: its subscriber lives as long as it does
     seen = col.seen
