@@ -64,6 +64,7 @@ FIELD_DOCS: dict[str, dict[str, str]] = {
         "health": "VDM integrity flags (bits of vdm_estimator.core.health.FLAGS; 0 healthy)",
         "coasting": "no GNSS accepted for coast_after_s",
         "health_resets": "health resets of the VDM so far",
+        "omega_b": "body rate omega_ib^b [rad/s] (0 when the producer does not know it)",
     },
     "gnss_outage": {
         "active": "withhold GNSS (true) or resume (false)",

@@ -165,6 +165,9 @@ class NavSolution(Message):
     health: int = 0
     coasting: bool = False
     health_resets: int = 0
+    #: body rate omega_ib^b [rad/s] (the VDM's angular-velocity state; GiiNav's last gyro
+    #: sample minus its gyro bias); zeros when the producer does not know it
+    omega_b: Vec3 = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,9 @@ Entities (timeline ``flight_time``, seconds since the first reference sample)::
     world/<source>             Points3D, one per solution (the blueprint shows all up to the cursor)
     error/<source>/horizontal  Scalars [m], horizontal error against the reference
     error/<source>/sigma_h     Scalars [m], the solution's horizontal 1-sigma
-    status/outage              Scalars (1 while GNSS is withheld)
+    status/outage              Scalars: 1 from an outage command's start, 0 from its end (a
+                               stop command, or the end of a timed outage)
+    status/vdm/coasting        Scalars: the VDM's coasting flag, at each change
 
 Sources: ``reference``, ``gnss``, ``giinav``, ``vdm``.
 """
@@ -44,6 +46,7 @@ def blueprint() -> rrb.Blueprint:
                     name="Horizontal error [m]", origin="/error", contents="/error/*/horizontal"
                 ),
                 rrb.TimeSeriesView(name="Horizontal 1-sigma [m]", contents="/error/*/sigma_h"),
+                rrb.TimeSeriesView(name="GNSS outage / VDM coasting", origin="/status"),
             ),
             column_shares=[3, 2],
         ),

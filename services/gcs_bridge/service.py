@@ -4,7 +4,8 @@ Subscribes ``nav/vdm``, ``nav/giinav``, ``reference/truth``, ``reference/gnss/po
 ``cmd/gnss_outage``. Each source is logged at most ``log_rate_hz`` times per flight second
 (default 10: rerun logging costs ~0.5 ms a sample, a 100 Hz solution at 8x replay would not
 keep up); counters ``decimated`` (not logged) and ``unmatched`` (solutions no reference
-covered) next to the base ``dropped`` (inbox overflow). See :mod:`services.gcs_bridge.rerun_log`
+covered) next to the base ``dropped`` (inbox overflow). GNSS fixes (``reference/gnss/pos``)
+also give the QGC link its home. See :mod:`services.gcs_bridge.rerun_log`
 for the entities and
 :mod:`services.gcs_bridge.qgc` for the MAVLink side.
 """
@@ -46,6 +47,9 @@ class GcsBridge(Service):
         rate = float(config.get("log_rate_hz", DEFAULT_LOG_RATE_HZ))
         self.min_dt_ns = round(1e9 / rate) if rate > 0 else 0
         self._last_ns: dict[str, int] = {}
+        self.now_ns = -1  # newest flight (GPS) time seen in a solution, reference or fix
+        self.outage_end_ns: int | None = None  # end of the timed outage in progress [GPS ns]
+        self.coasting = False  # the VDM's coasting flag last logged
         for suffix in SUBSCRIBED:
             self.subscribe(suffix)
         self.counters.update(logged=0, reference=0, decimated=0, unmatched=0)
@@ -69,16 +73,21 @@ class GcsBridge(Service):
         if msg is None:
             return
         suffix = keys.suffix_of(key)
+        if isinstance(msg, NavSolution | Reference | GnssPos):
+            self.now_ns = max(self.now_ns, msg.t_ns)
+        self._end_outage()
         if isinstance(msg, NavSolution) and suffix in NAV_SOURCES:
             self.on_nav(NAV_SOURCES[suffix], msg)
         elif isinstance(msg, Reference):
             self.on_reference(msg)
         elif isinstance(msg, GnssPos):
+            if self.qgc is not None:
+                self.qgc.see_fix(msg.lla)
             if self.ref.origin is not None and self.due("gnss", msg.t_ns):
                 p = to_frame(self._ned(msg.lla), self.frame)
                 self.out.position("gnss", self._t(msg.t_ns), p)
         elif isinstance(msg, GnssOutageCommand):
-            self.out.scalar("status/outage", self._t(self.ref.latest_ns), float(msg.active))
+            self.on_outage(msg)
         else:
             self._unexpected(key, msg)
 
@@ -90,6 +99,22 @@ class GcsBridge(Service):
 
         assert self.ref.origin is not None
         return lla_to_ned(np.asarray(lla, dtype=float), self.ref.origin)
+
+    def on_outage(self, msg: GnssOutageCommand) -> None:
+        """``status/outage`` 1 from the outage's start (its ``start_t_ns``, else the newest
+        flight time seen: ingest starts it on arrival), 0 at a stop; a timed outage's end is
+        logged once the flight time passes it, unless another command came first."""
+        start_ns = msg.start_t_ns if msg.start_t_ns > 0 else self.now_ns
+        self.out.scalar("status/outage", self._t(start_ns), float(msg.active))
+        timed = msg.active and msg.duration_s > 0
+        self.outage_end_ns = start_ns + round(msg.duration_s * 1e9) if timed else None
+        self._end_outage()
+
+    def _end_outage(self) -> None:
+        end = self.outage_end_ns
+        if end is not None and self.now_ns >= end:
+            self.out.scalar("status/outage", self._t(end), 0.0)
+            self.outage_end_ns = None
 
     def on_reference(self, msg: Reference) -> None:
         """Log the reference point and flush solutions waiting for it."""
@@ -106,6 +131,9 @@ class GcsBridge(Service):
         """Queue a solution; log the ones with a reference; forward VDM to QGC."""
         if name == "vdm" and self.qgc is not None:
             self.qgc.send_solution(msg)
+        if name == "vdm" and msg.coasting != self.coasting:  # every change, not decimated
+            self.coasting = msg.coasting
+            self.out.scalar("status/vdm/coasting", self._t(msg.t_ns), float(msg.coasting))
         if not self.due(name, msg.t_ns):
             return
         sig = float(np.hypot(msg.sigma_pos_ned[0], msg.sigma_pos_ned[1]))

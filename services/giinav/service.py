@@ -51,14 +51,16 @@ def _giinav_config(cfg: PlatformConfig, imu: str) -> GiiNavConfig:
     return GiiNavConfig(imu=noise, lever_gnss=lever)  # type: ignore[arg-type]
 
 
-def nav_solution(s: GiiNavSolution, source: str) -> NavSolution:
-    """A :class:`NavSolution` of a GiiNav solution: 1-sigma of pos (NED m), vel, att (rad)."""
+def nav_solution(s: GiiNavSolution, source: str, gyro: Any = None) -> NavSolution:
+    """A :class:`NavSolution` of a GiiNav solution: 1-sigma of pos (NED m), vel, att (rad);
+    body rate = ``gyro`` (the latest gyro sample [rad/s]) minus the gyro bias (zeros without)."""
     sd = np.sqrt(np.diag(s.covariance))
     wind = s.wind_n if s.wind_n is not None else np.zeros(3)
+    rate = np.zeros(3) if gyro is None else np.asarray(gyro, float) - np.asarray(s.bias_w)
     return NavSolution(
         t_ns=int(s.t_ns), source=source, lla=_v(s.lla), v_n=_v(s.v_n), q_nb=_v(s.q_nb),
         sigma_pos_ned=_v(sd[0:3]), sigma_vel_n=_v(sd[3:6]), sigma_att=_v(sd[6:9]),
-        wind_n=_v(wind), n_state=int(s.covariance.shape[0]), mode="giinav",
+        wind_n=_v(wind), n_state=int(s.covariance.shape[0]), mode="giinav", omega_b=_v(rate),
     )  # fmt: skip
 
 
@@ -93,6 +95,7 @@ class GiiNavService(Service):
         if self.every < 1:
             raise ValueError(f"giinav: publish_every must be >= 1, got {self.every}")
         self.n_imu = 0
+        self.gyro: tuple[float, float, float] | None = None  # latest gyro sample [rad/s]
         self.init_bytes: bytes | None = None
         self.fresh_init_bytes: bytes | None = None
         for name in ("imu", "gnss_pos", "gnss_vel", "airspeed", "published"):
@@ -113,7 +116,8 @@ class GiiNavService(Service):
             return
         gii = self.gii
         if imu and gii.aligned and self.n_imu % self.every == 0:
-            self.publish(keys.NAV_GIINAV, nav_solution(gii.solution(), self.name))
+            sol = nav_solution(gii.solution(), self.name, self.gyro)
+            self.publish(keys.NAV_GIINAV, sol)
             self.counters["published"] += 1
         if imu and self.n_imu % FRESH_INIT_EVERY == 0 and gii.aligned and gii.ready_for_vdm():
             self.fresh_init_bytes = encode(init_message(gii.initial_state_for_vdm(), self.name))
@@ -132,6 +136,7 @@ class GiiNavService(Service):
                 self.count("late")
                 return False
             gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
+            self.gyro = msg.omega_b
             self.n_imu += 1
             self.counters["imu"] += 1
             return True

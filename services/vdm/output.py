@@ -32,7 +32,7 @@ def with_gnss_wait(cfg: PlatformConfig, wait_s: float | None) -> PlatformConfig:
 
 def nav_solution(ekf: EKF, t_ns: int, source: str, health: int = 0, resets: int = 0) -> NavSolution:
     """The filter state of ``ekf`` stamped ``t_ns`` as a :class:`NavSolution` (1-sigma of the
-    error-state blocks pos [m NED], vel [m/s], att [rad])."""
+    error-state blocks pos [m NED], vel [m/s], att [rad]; body rate from the ``omega`` state)."""
     pl = ekf.platform
     lay = pl.layout  # type: ignore[attr-defined]
     x, sd = ekf.x, np.sqrt(np.diag(ekf.P))
@@ -44,6 +44,7 @@ def nav_solution(ekf: EKF, t_ns: int, source: str, health: int = 0, resets: int 
         sigma_att=_v(sd[lay.sdx("att")]), wind_n=_v(wind), n_state=int(x.shape[0]),
         mode="reduced" if getattr(pl, "reduced", False) else "full",
         health=int(health), coasting=bool(ekf.coasting), health_resets=int(resets),
+        omega_b=_v(x[lay.sx("omega")]),
     )  # fmt: skip
 
 

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from datetime import timedelta
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import pytest
 import zenoh
 from rerun.chunk import RrdReader
 from svc_helpers import matching, spawn_service, stop_service, wait_for
@@ -14,6 +16,7 @@ from synth import ORIGIN, T0, lla, nav, ref
 from services.gcs_bridge.track import ReferenceTrack, SolutionTrack
 from shared import keys
 from shared.messages import encode
+from shared.zenoh_session import ZenohSettings
 
 N = 50
 
@@ -74,3 +77,55 @@ def test_bridge_writes_rrd(session: zenoh.Session, router_endpoint: str, tmp_pat
     assert np.allclose(values["/error/vdm/sigma_h"], np.hypot(2.0, 2.0))
     assert "rejected payload #1" in err
     assert len(RrdReader(rrd).blueprints()) == 1
+
+
+def scalars(rrd: Path) -> dict[str, list[tuple[float, float]]]:
+    """(flight time [s], value) of every Scalars entity of a recording, by time."""
+    out: dict[str, list[tuple[float, float]]] = {}
+    for chunk in RrdReader(rrd).stream():
+        batch = chunk.to_record_batch()
+        if "Scalars:scalars" not in batch.schema.names:
+            continue
+        times = [t.total_seconds() for t in batch.column("flight_time").to_pylist()]
+        vals = [v[0] for v in batch.column("Scalars:scalars").to_pylist()]
+        out.setdefault(chunk.entity_path, []).extend(zip(times, vals, strict=True))
+    return {k: sorted(v) for k, v in out.items()}
+
+
+def test_outage_start_and_end_are_logged(
+    session: zenoh.Session, client_settings: ZenohSettings, tmp_path: Path
+) -> None:
+    """A timed outage logs 1 at its start and 0 at its end once the flight passes it; a stop
+    command logs 0 at once; the VDM's coasting flag is logged at each change."""
+    import dataclasses
+
+    from services.gcs_bridge.rerun_log import RerunLog
+    from services.gcs_bridge.service import GcsBridge
+    from shared.messages import GnssOutageCommand
+    from shared.service import ServiceConfig
+
+    rrd = tmp_path / "outage.rrd"
+    out = RerunLog(rrd)
+    s = 10**9
+    with GcsBridge(session, ServiceConfig(name="gcs_bridge", zenoh=client_settings), out) as br:
+
+        def put(suffix: str, msg: Any) -> None:
+            br.handle(keys.key(suffix), encode(msg))
+
+        for i in range(81):  # 8 s of reference and VDM at 10 Hz
+            t = T0 + i * s // 10
+            if i == 5:  # 2 s outage from flight time 1 s
+                put(keys.CMD_GNSS_OUTAGE, GnssOutageCommand(t, "cli", True, 2.0, T0 + s))
+            if i == 50:  # an outage until stopped, from now (5 s) ...
+                put(keys.CMD_GNSS_OUTAGE, GnssOutageCommand(t, "cli", True, 0.0))
+            if i == 60:  # ... stopped at 6 s
+                put(keys.CMD_GNSS_OUTAGE, GnssOutageCommand(t, "cli", False, 0.0))
+            put(keys.REFERENCE_TRUTH, ref(t, [2.0 * i, 0.0, -50.0]))
+            coasting = 12 <= i < 33
+            sol = dataclasses.replace(nav(t, [2.0 * i, 0.0, -50.0], "vdm"), coasting=coasting)
+            put(keys.NAV_VDM, sol)
+    out.close()
+    got = scalars(rrd)
+    outage = [(round(t, 3), v) for t, v in got["/status/outage"]]
+    assert outage == [(1.0, 1.0), (3.0, 0.0), (4.9, 1.0), (5.9, 0.0)]
+    assert got["/status/vdm/coasting"] == [(pytest.approx(1.2), 1.0), (pytest.approx(3.3), 0.0)]

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
 from pathlib import Path
 from typing import Any
 
+import pytest
 import zenoh
 from svc_helpers import free_port, matching, spawn_service, stop_service, wait_for
 from synth import T0, lla, nav
@@ -44,18 +46,28 @@ def test_qgc_sees_vehicle_and_commands_outage(
         str(SYSID),
     )
     seen: dict[str, Any] = {}
+    acks: dict[int, int] = {}
+    rates = (0.05, -0.1, 0.2)
+    sol = dataclasses.replace(nav(T0, [10.0, 20.0, -30.0], "vdm"), omega_b=rates)
+    wanted = ("AUTOPILOT_VERSION", "PARAM_VALUE", "ESTIMATOR_STATUS", "STATUSTEXT")
     try:
         pub = session.declare_publisher(keys.key(keys.NAV_VDM))
         assert wait_for(lambda: matching(pub), 20)
         end = time.monotonic() + 15
         sent_cmd = False
-        while time.monotonic() < end and not ("COMMAND_ACK" in seen and cmds):
-            pub.put(encode(nav(T0, [10.0, 20.0, -30.0], "vdm")))
+        while time.monotonic() < end and not (
+            len(acks) == 2 and cmds and all(k in seen for k in wanted)
+        ):
+            pub.put(encode(sol))
             while (m := qgc.recv_match(blocking=False)) is not None:
                 if m.get_srcSystem() == SYSID:
                     seen[m.get_type()] = m
+                    if m.get_type() == "COMMAND_ACK":
+                        acks[m.command] = m.result
             if "HEARTBEAT" in seen and not sent_cmd:
                 qgc.mav.command_long_send(SYSID, 1, 31010, 0, 1.0, 300.0, 0, 0, 0, 0, 0)
+                qgc.mav.command_long_send(SYSID, 1, 520, 0, 1.0, 0, 0, 0, 0, 0, 0)
+                qgc.mav.param_request_list_send(SYSID, 1)
                 sent_cmd = True
             time.sleep(0.05)
     finally:
@@ -70,8 +82,11 @@ def test_qgc_sees_vehicle_and_commands_outage(
         abs(gp.lat - math.degrees(exp[0]) * 1e7) <= 1
         and abs(gp.lon - math.degrees(exp[1]) * 1e7) <= 1
     )
-    assert "ATTITUDE" in seen
-    assert seen["COMMAND_ACK"].result == mavutil.mavlink.MAV_RESULT_ACCEPTED
+    att = seen["ATTITUDE"]
+    assert (att.rollspeed, att.pitchspeed, att.yawspeed) == pytest.approx(rates, abs=1e-6)
+    assert acks == {31010: mavutil.mavlink.MAV_RESULT_ACCEPTED, 520: 0}, acks
+    assert seen["PARAM_VALUE"].param_count == 3 and seen["AUTOPILOT_VERSION"].uid == SYSID
+    assert seen["STATUSTEXT"].text == "VDM mode nav (30 states)"
     assert len(cmds) == 1 and cmds[0].active and cmds[0].duration_s == 300.0
 
 
