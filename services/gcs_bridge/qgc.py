@@ -27,20 +27,18 @@ connecting are answered by :mod:`services.gcs_bridge.qgc_requests`.
 
 Only requests addressed to our own system id are obeyed (a broadcast, target 0, is not a
 command to this vehicle); others are counted (``qgc_wrong_target``). With a signing key
-(``signing_key``: :func:`load_signing_key`) the link uses MAVLink 2 signing: every message
-sent is signed and an incoming message that is unsigned or badly signed is dropped by
-pymavlink and counted (``qgc_bad_signature``); QGroundControl must be set up with the same key.
+(``signing_key``: :func:`~services.gcs_bridge.qgc_signing.load_signing_key`) the link uses
+MAVLink 2 signing: every message sent is signed and an incoming message that is unsigned
+or badly signed is dropped by pymavlink and counted (``qgc_bad_signature``);
+QGroundControl must be set up with the same key.
 """
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
-import re
 import time
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -53,7 +51,11 @@ from shared.service import gps_now_ns
 os.environ.setdefault("MAVLINK20", "1")  # pymavlink reads this at import
 from pymavlink import mavutil  # noqa: E402
 
-from services.gcs_bridge.qgc_requests import answer_command, answer_param  # noqa: E402
+from services.gcs_bridge.qgc_requests import (  # noqa: E402
+    answer_command,
+    answer_mission_list,
+    answer_param,
+)
 from services.gcs_bridge.qgc_status import Announcer, estimator_flags  # noqa: E402
 
 if TYPE_CHECKING:
@@ -64,26 +66,12 @@ _BAD = object()  # a packet pymavlink could not parse
 HEARTBEAT_PERIOD_S = 1.0
 HOME_PERIOD_S = 5.0
 #: incoming messages with a target system: obeyed or answered only when addressed to us
-TARGETED = ("COMMAND_LONG", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET")
+TARGETED = ("COMMAND_LONG", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET",
+            "MISSION_REQUEST_LIST")  # fmt: skip
 
 
 def _e7(rad: float) -> int:
     return int(round(math.degrees(rad) * 1e7))
-
-
-def load_signing_key(path: str | Path) -> bytes:
-    """The 32-byte MAVLink 2 signing key in a file: 64 hex digits, or else a passphrase whose
-    SHA-256 is the key (as MAVProxy's ``signing setup`` derives it). Raises naming the file."""
-    p = Path(path)
-    try:
-        text = p.read_text().strip()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"qgc signing key {p}: cannot read ({exc})") from exc
-    if not text:
-        raise ValueError(f"qgc signing key {p}: empty")
-    if re.fullmatch(r"[0-9a-fA-F]{64}", text):
-        return bytes.fromhex(text)
-    return hashlib.sha256(text.encode()).digest()
 
 
 class QgcLink:
@@ -213,10 +201,12 @@ class QgcLink:
             svc.count("qgc_wrong_target")
         elif kind == "COMMAND_LONG" and m.command == MAV_CMD_USER_1:
             self.on_user_1(m, svc)
-        else:  # parameters and the other commands: qgc_requests
+        else:  # parameters, mission lists and the other commands: qgc_requests
             svc.count("qgc_requests")
             if kind == "COMMAND_LONG":
                 answer_command(self, m)
+            elif kind == "MISSION_REQUEST_LIST":
+                answer_mission_list(self, m)
             else:
                 answer_param(self, m, svc)
 

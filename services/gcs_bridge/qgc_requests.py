@@ -7,6 +7,8 @@ Only requests addressed to our system id (component 0 or 1) reach these function
   (REAL32, ``param_count`` = their number); PARAM_REQUEST_READ: the one asked for (by index,
   or by id when the index is -1; unknown ones are not answered, as the protocol says);
   PARAM_SET: refused by answering the unchanged value (counted ``qgc_param_set_refused``).
+- MISSION_REQUEST_LIST (QGroundControl downloads mission, fence and rally points on
+  connecting): MISSION_COUNT 0 of the asked mission type, so the download ends at once.
 - COMMAND_LONG, each answered with COMMAND_ACK first:
   ``MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES`` (520) and ``MAV_CMD_REQUEST_MESSAGE`` (512) for
   AUTOPILOT_VERSION (148): ACCEPTED, then AUTOPILOT_VERSION (MAVLink 2 and float parameters;
@@ -75,6 +77,13 @@ def answer_param(link: QgcLink, m: Any, svc: Service) -> None:
         _send_param(link, table, names.index(_param_id(m)))
     if kind == "PARAM_SET":
         svc.count("qgc_param_set_refused")
+
+
+def answer_mission_list(link: QgcLink, m: Any) -> None:
+    """MISSION_REQUEST_LIST addressed to us: we hold no mission, fence or rally points."""
+    link.conn.mav.mission_count_send(
+        m.get_srcSystem(), m.get_srcComponent(), 0, int(getattr(m, "mission_type", 0))
+    )
 
 
 def answer_command(link: QgcLink, m: Any) -> None:

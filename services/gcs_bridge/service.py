@@ -168,7 +168,8 @@ def run(config: ServiceConfig, session: zenoh.Session) -> None:
             rr.serve_web_viewer(open_browser=False, connect_to=out.uri)
     qgc = None
     if config.get("qgc"):
-        from services.gcs_bridge.qgc import QgcLink, load_signing_key
+        from services.gcs_bridge.qgc import QgcLink
+        from services.gcs_bridge.qgc_signing import load_signing_key
 
         key_file = config.get("qgc_signing_key")
         key = load_signing_key(str(key_file)) if key_file else None

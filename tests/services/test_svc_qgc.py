@@ -100,7 +100,7 @@ def test_signed_link_obeys_only_signed_commands_for_our_system(
 
     key_file = tmp_path / "mavlink.key"
     key_file.write_text("correct horse battery staple\n")  # a passphrase: key = its SHA-256
-    from services.gcs_bridge.qgc import load_signing_key
+    from services.gcs_bridge.qgc_signing import load_signing_key
 
     key = load_signing_key(key_file)
     port = free_port()

@@ -174,6 +174,12 @@ def test_parameter_and_version_requests_answered_for_our_system_only(rig: Rig) -
     rig.exchange(kinds("COMMAND_ACK", "HOME_POSITION"))
     assert rig.of("COMMAND_ACK")[0].result == MAV.MAV_RESULT_ACCEPTED
 
+    # QGroundControl's mission / geofence download on connecting ends at once: nothing held
+    peer.mav.mission_request_list_send(SYSID, 1, MAV.MAV_MISSION_TYPE_FENCE)
+    rig.exchange(kinds("MISSION_COUNT"))
+    count = rig.of("MISSION_COUNT")[0]
+    assert (count.count, count.mission_type, count.target_system) == (0, 1, 255)
+
 
 def test_estimator_flags_follow_health_and_coasting() -> None:
     assert estimator_flags(0, False) == VALID
