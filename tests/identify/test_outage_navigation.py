@@ -18,13 +18,15 @@ GNSS on the calibration flight itself, the full-state filter had time to adapt a
 coefficients, and one outage's error (+-10 % with small input changes) decided the verdict: the
 doubled coefficients navigated best in two of four runs. A new platform's navigation flight is
 not the calibration flight, and a short GNSS period before the outage is where the starting
-coefficients matter. Cost: about 3 minutes on an idle 2-core machine (six simulated flights,
-three identifications, nine navigation runs).
+coefficients matter. Cost: six simulated flights, three identifications, nine navigation runs
+(500 s in one process on the 2-core CI machine; the seed pairs run two at a time).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -109,8 +111,11 @@ def _one_pair(tmp: Path, seed: int) -> dict[str, float]:
 
 @pytest.fixture(scope="module")
 def outage_rms(tmp_path_factory: pytest.TempPathFactory) -> dict[int, dict[str, float]]:
+    """The three seed pairs, two at a time (the pairs are independent; forked workers)."""
     tmp = tmp_path_factory.mktemp("onboarding")
-    return {s: _one_pair(tmp, s) for s in SEEDS}
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = {s: pool.submit(_one_pair, tmp, s) for s in SEEDS}
+        return {s: f.result() for s, f in futures.items()}
 
 
 def test_identified_coefficients_navigate_the_outage(
