@@ -11,7 +11,7 @@ import yaml
 from conftest import config, flight
 from id_synth import make_flight
 
-from vdm_estimator.config import CONFIG_DIR
+from vdm_estimator.config import CONFIG_DIR, load_platform_config
 from vdm_estimator.identify import IdentificationError, identify, load_identification_config
 from vdm_estimator.identify.cli import parse_window
 
@@ -63,6 +63,15 @@ def test_new_platform_without_coefficients(tmp_path: Path) -> None:
     assert "a priori" not in res.yaml_text  # nothing to fall back on: all from the flight
     vals = res.fit.values()
     assert vals["C_My_de"] == pytest.approx(flight("tp2").truth["C_My_de"], rel=0.02)
+    # the section, with the kind's sign constraints, completes the config as is
+    table = yaml.safe_load(res.yaml_text)["coefficients"]
+    signs = {c.name: c.sign for c in config("tp2").coefficients}
+    assert {n: e.get("sign", 0) for n, e in table.items()} == signs
+    raw["coefficients"] = table
+    p.write_text(yaml.safe_dump(raw))
+    back = load_platform_config(p)
+    assert back.coefficients_source == "config"
+    assert {c.name: c.sign for c in back.coefficients} == signs
 
 
 @pytest.mark.parametrize("text", ["5", "a:b", "10:5"])

@@ -97,7 +97,9 @@ def _one_pair(tmp: Path, seed: int) -> dict[str, float]:
     cal = _fly(tmp / f"cal{seed}.mcap", seed, CAL_S, (), CAL_WIND)
     nav = _fly(tmp / f"nav{seed}.mcap", seed + 100, OUT_START + OUT_DUR,
                ((OUT_START, OUT_DUR),), NAV_WIND)  # fmt: skip
-    res = identify(load_flight(cal), load_identification_config("tp2"), window=CAL_WINDOW)
+    res = identify(
+        load_flight(cal, "reference"), load_identification_config("tp2"), window=CAL_WINDOW
+    )
     coefs = yaml.safe_load(res.yaml_text)["coefficients"]
     cfgs = {
         "identified": _config(tmp, f"ident{seed}", coefs, 1.0),

@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import re
 from pathlib import Path
 
 import pytest
 import yaml
 
 sim_runner = pytest.importorskip("vdm_estimator.sim.runner")
-from vdm_estimator.config import load_platform_config  # noqa: E402
+from vdm_estimator.config import CONFIG_DIR, load_platform_config  # noqa: E402
 from vdm_estimator.identify import cli  # noqa: E402
 from vdm_estimator.identify.api import identify, load_identification_config  # noqa: E402
 from vdm_estimator.identify.flight import load_flight  # noqa: E402
@@ -48,26 +49,52 @@ def calm_flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
-def test_cli_writes_usable_coefficients(
-    calm_flight: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def _cli(argv: list[str]) -> int:
     parser = argparse.ArgumentParser()
     cli.add_parser(parser.add_subparsers())
+    args = parser.parse_args(["identify", *argv])
+    return int(args.func(args))
+
+
+def test_cli_identifies_from_giinav_by_default(
+    calm_flight: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A real user's log has no reference trajectory: the default source is GiiNav even when
+    the log has one, and the summary says which source was used."""
     out = tmp_path / "coefs.yaml"
-    args = parser.parse_args(["identify", str(calm_flight), "--platform", "tp2", "-o", str(out)])
-    assert args.func(args) == 0
+    assert _cli([str(calm_flight), "--platform", "tp2", "-o", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "explained" in text and "wind segment 0" in text
-    table = yaml.safe_load(out.read_text())["coefficients"]
+    assert text.startswith("navigation source: giinav (GiiNav INS/GNSS")
+    assert "reference trajectory is not used" in text
+    assert "navigation source: giinav" in out.read_text().splitlines()[0]
+    wind = re.search(r"wind segment 0 \[.*\] s: N (\S+)\+-\S+  E (\S+)\+-", text)
+    assert wind is not None, text
+    assert [float(wind[1]), float(wind[2])] == pytest.approx([4.0, -2.0], abs=0.3)
+    force = next(ln.split() for ln in text.splitlines() if ln.startswith("force "))
+    assert float(force[3]) > 0.99  # explained variance of the force equation
+    raw = yaml.safe_load((CONFIG_DIR / "tp2.yaml").read_text())
+    raw["coefficients"] = yaml.safe_load(out.read_text())["coefficients"]
+    path = tmp_path / "identified.yaml"
+    path.write_text(yaml.safe_dump(raw, sort_keys=False))
+    new = load_platform_config(path)  # the written section replaces the config's as is
     cfg = load_platform_config("tp2")
-    new = cfg.with_coefficients(
-        {k: v["value"] for k, v in table.items()}, {k: v["sigma"] for k, v in table.items()}
-    )
     assert new.coefficient_names == cfg.coefficient_names
+    assert [c.sign for c in new.coefficients] == [c.sign for c in cfg.coefficients]
+
+
+def test_cli_reference_source_only_when_asked(
+    calm_flight: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # a 10 s window is refused after the source is chosen: no identification run needed
+    assert _cli([str(calm_flight), "--platform", "tp2", "--nav-source", "reference",
+                 "--window", "0:10"]) == 2  # fmt: skip
+    cap = capsys.readouterr()
+    assert cap.out.startswith("navigation source: reference (the log's reference trajectory")
+    assert "not used" not in cap.out and "at least 30 s" in cap.err
 
 
 def test_excited_coefficients_match_truth_mapping(calm_flight: Path) -> None:
-    fi = load_flight(calm_flight)
+    fi = load_flight(calm_flight, "reference")
     assert fi.truth, "simulator did not store vdm_truth_coefficients"
     res = identify(fi, load_identification_config("tp2"))
     assert res.fit.wind[0] == pytest.approx([4.0, -2.0, 0.0], abs=0.1)
@@ -100,12 +127,3 @@ def test_flight_without_gnss_is_rejected(calm_flight: Path, tmp_path: Path) -> N
 
     with pytest.raises(IdentificationError, match="no GNSS"):
         load_flight(path)
-
-
-def test_giinav_source_without_reference(calm_flight: Path) -> None:
-    cfg = load_identification_config("tp2")
-    fi = load_flight(calm_flight, "giinav", cfg)
-    assert fi.nav_source == "giinav" and fi.wind_ref is None
-    res = identify(fi, cfg)
-    assert res.fit.wind[0][:2] == pytest.approx([4.0, -2.0], abs=0.3)
-    assert res.fit.groups["force"].explained > 0.99

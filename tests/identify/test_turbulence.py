@@ -41,7 +41,7 @@ def _flight(seed: int, tmp: Path) -> FlightInputs:
         del scenarios.SCENARIOS[sc.name]
     path = tmp / f"light{seed}.mcap"
     write_flight(run, path)
-    return load_flight(path)
+    return load_flight(path, "reference")
 
 
 @cache

@@ -45,7 +45,8 @@ def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
     """A platform config for identification: geometry, mass and inertia are required; the
     ``coefficients`` section may be missing (a new airframe). The typed loader then gives the
     kind's generic priors (``config.generic_coefficients``); identification uses no prior for
-    them: they become placeholders of the kind's model (reported as having no a-priori value)."""
+    them: they become placeholders of the kind's model (reported as having no a-priori value),
+    keeping the generic priors' ``sign`` constraints."""
     path = resolve_config_path(name_or_path)
     try:
         raw = yaml.safe_load(path.read_text())
@@ -72,8 +73,10 @@ def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
             names = model_for(cfg.kind).all_names
         except ValueError as exc:
             raise IdentificationError(f"{path}: platform.kind: {exc}") from None
+        signs = {c.name: c.sign for c in cfg.coefficients}  # the kind's physical signs
         cfg = dataclasses.replace(
-            cfg, coefficients=tuple(CoefficientPrior(n, 0.0, 0.0) for n in names)
+            cfg,
+            coefficients=tuple(CoefficientPrior(n, 0.0, 0.0, signs.get(n, 0)) for n in names),
         )
         placeholders = list(names)
     return dataclasses.replace(cfg, extra={PLACEHOLDER: tuple(placeholders)})
@@ -170,8 +173,6 @@ def identify(
         res,
         reps,
         text_report(res, reps, label),
-        coefficients_yaml(
-            reps, cfg, label, sigma_floor=sigma_floor, posterior=use_prior and bool(prior)
-        ),
+        coefficients_yaml(reps, cfg, label, sigma_floor=sigma_floor),
         win,
     )

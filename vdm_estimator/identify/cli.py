@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from vdm_estimator.identify.api import identify, load_identification_config
-from vdm_estimator.identify.preprocess import IdentificationError
+from vdm_estimator.identify.preprocess import NAV_SOURCE_TEXT, NAV_SOURCES, IdentificationError
 
 
 def parse_window(text: str | None) -> tuple[float, float] | None:
@@ -47,8 +47,9 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="fit the VDM terms only (no offsets / cross terms the VDM lacks)",
     )  # fmt: skip
     p.add_argument(
-        "--nav-source", choices=("auto", "reference", "giinav"), default="auto",
-        help="velocity/attitude source: the log's reference, GiiNav INS/GNSS, or auto",
+        "--nav-source", choices=NAV_SOURCES, default=NAV_SOURCES[0],
+        help="velocity/attitude source: GiiNav INS/GNSS over the log (default, as on any real "
+        "flight) or the log's reference trajectory (simulator logs only)",
     )  # fmt: skip
     p.add_argument(
         "--air-data", choices=("accelerometer", "segment", "reference"), default="accelerometer",
@@ -58,9 +59,18 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--no-prior", action="store_true", help="ignore the config's a-priori values")
     p.add_argument(
         "--sigma-floor", type=float, default=0.2,
-        help="written sigma >= this fraction of |value| (room for the filter to adapt; 0.2)",
+        help="identified sigma written >= this fraction of |value| (room for the filter to "
+        "adapt; 0.2); a kept prior is written as it is",
     )  # fmt: skip
     p.set_defaults(func=run)
+
+
+def nav_source_line(source: str, has_reference: bool) -> str:
+    """The summary line naming the navigation source identification used."""
+    line = f"navigation source: {source} ({NAV_SOURCE_TEXT[source]})"
+    if source != "reference" and has_reference:
+        line += "; the log's reference trajectory is not used (--nav-source reference)"
+    return line
 
 
 def run(args: argparse.Namespace) -> int:
@@ -70,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         cfg = load_identification_config(args.platform)
         fi = load_flight(args.flight, args.nav_source, cfg)
+        print(nav_source_line(fi.nav_source, fi.has_reference), flush=True)
         res = identify(
             fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,
             wind_segment_s=args.wind_segment, actuator_source=args.actuators,

@@ -1,7 +1,8 @@
 """Flight log -> :class:`FlightInputs` (IMU, navigation source, commands, GNSS fix times).
 
-The navigation source is the log's reference trajectory (``REFERENCE_TRUTH``) when present;
-otherwise the conventional INS/GNSS solution computed by GiiNav over the log.
+The navigation source is the conventional INS/GNSS solution computed by GiiNav over the log,
+as on any real flight; the log's reference trajectory (``REFERENCE_TRUTH``, simulator logs) only
+when asked for (``reference``): a real user's log never has one (issue 14).
 Times are seconds after the flight's ``t0_ns`` (GPS time).
 """
 
@@ -16,7 +17,7 @@ from shared import keys
 from shared.flightlog import read_flight
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.identify.ins import giinav_track
-from vdm_estimator.identify.preprocess import FlightInputs, IdentificationError
+from vdm_estimator.identify.preprocess import NAV_SOURCES, FlightInputs, IdentificationError
 
 
 def _sec(t_ns: np.ndarray, t0_ns: int) -> np.ndarray:
@@ -24,13 +25,17 @@ def _sec(t_ns: np.ndarray, t0_ns: int) -> np.ndarray:
 
 
 def load_flight(
-    path: str | Path, nav_source: str = "auto", cfg: PlatformConfig | None = None
+    path: str | Path, nav_source: str = "giinav", cfg: PlatformConfig | None = None
 ) -> FlightInputs:
     """Read the streams identification needs; clear error naming the file and what is missing.
 
-    ``nav_source``: ``reference`` (the log's reference trajectory), ``giinav`` (run the
-    conventional INS/GNSS filter over the log; needs ``cfg`` for the lever arms; the IMU
-    biases it estimates are removed from the IMU data), or ``auto`` (reference if present)."""
+    ``nav_source``: ``giinav`` (run the conventional INS/GNSS filter over the log; needs
+    ``cfg`` for the lever arms; the IMU biases it estimates are removed from the IMU data), or
+    ``reference`` (the log's reference trajectory, simulator logs)."""
+    if nav_source not in NAV_SOURCES:
+        raise IdentificationError(
+            f"{path}: unknown navigation source {nav_source!r} (one of {', '.join(NAV_SOURCES)})"
+        )
     try:
         log = read_flight(path)
     except (OSError, ValueError) as exc:
@@ -54,8 +59,11 @@ def load_flight(
     has_ref = keys.REFERENCE_TRUTH in have and log.count(keys.REFERENCE_TRUTH) > 1
     f_imu, w_imu = np.array(imu["f_b"], dtype=float), np.array(imu["omega_b"], dtype=float)
     if nav_source == "reference" and not has_ref:
-        raise IdentificationError(f"{path}: no reference trajectory ({keys.REFERENCE_TRUTH})")
-    if nav_source == "giinav" or (nav_source == "auto" and not has_ref):
+        raise IdentificationError(
+            f"{path}: --nav-source reference: no reference trajectory ({keys.REFERENCE_TRUTH}); "
+            "use the default GiiNav source"
+        )
+    if nav_source == "giinav":
         if cfg is None:
             raise IdentificationError(f"{path}: the GiiNav source needs the platform config")
         tr = giinav_track(log, cfg)
@@ -66,12 +74,10 @@ def load_flight(
         for k in range(3):  # remove the estimated biases (interpolated onto the IMU times)
             f_imu[:, k] -= np.interp(t_imu, nav_t, tr.bias_f[:, k])
             w_imu[:, k] -= np.interp(t_imu, nav_t, tr.bias_w[:, k])
-    elif has_ref:
+    else:
         ref = log.arrays(keys.REFERENCE_TRUTH)
         nav_t, v_n, q = _sec(ref["t_ns"], t0), ref["v_n"], ref["q_nb"]
         act_ref, wind_ref, source = np.asarray(ref["actuators"], float), ref["wind_n"], "reference"
-    else:
-        raise IdentificationError(f"{path}: unknown navigation source {nav_source!r}")
     truth = {}
     raw = log.info.extra.get("vdm_truth_coefficients")
     if raw:
@@ -94,4 +100,5 @@ def load_flight(
         gnss_t=gnss_t, imu_dt=float(np.median(dt)) if dt.size else 0.0, act_ref=act_ref,
         wind_ref=None if wind_ref is None else np.asarray(wind_ref, float), nav_source=source,
         truth=truth, label=str(path), tas_t=tas_t, tas=tas, tas_sigma=tas_sigma,
+        has_reference=has_ref,
     )  # fmt: skip

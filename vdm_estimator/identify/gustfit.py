@@ -73,7 +73,10 @@ def fine_air_fit(
     turbulent: tuple[str, ...] = ()
     if air == "reference":
         if s.wind_ref is None:
-            raise IdentificationError("--air-data reference: the flight has no reference wind")
+            raise IdentificationError(
+                "--air-data reference: the flight has no reference wind "
+                "(simulator logs only, with --nav-source reference)"
+            )
         wind = s.wind_ref
     elif air == "accelerometer":
         F_b = y["force"].reshape(-1, 3)

@@ -30,6 +30,15 @@ class IdentificationError(ValueError):
     """Bad input for identification (names what is wrong and where)."""
 
 
+#: navigation sources of :func:`vdm_estimator.identify.flight.load_flight`, the default first
+NAV_SOURCES = ("giinav", "reference")
+#: what each source is, for the CLI's summary
+NAV_SOURCE_TEXT = {
+    "giinav": "GiiNav INS/GNSS solution over the log",
+    "reference": "the log's reference trajectory (simulator truth)",
+}
+
+
 @dataclass
 class FlightInputs:
     """Raw flight arrays; times in seconds from a common origin (GPS time).
@@ -57,6 +66,7 @@ class FlightInputs:
     tas_sigma: float = 0.5  #: pitot white noise 1-sigma [m/s]
     truth: dict[str, float] = field(default_factory=dict)
     label: str = "<memory>"
+    has_reference: bool = False  #: the log has a reference trajectory (used or not)
 
 
 @dataclass
@@ -156,7 +166,10 @@ def prepare(
     f_b = f_imu - np.cross(omega_dot, r) - np.cross(omega, np.cross(omega, r))
     if actuator_source == "reference":
         if fi.act_ref is None:
-            raise IdentificationError(f"{fi.label}: no reference actuator states in the flight")
+            raise IdentificationError(
+                f"{fi.label}: --actuators reference: no reference actuator states "
+                "(simulator logs only, with --nav-source reference)"
+            )
         act = _interp(t, fi.nav_t, fi.act_ref)[:, : len(cfg.actuators)]
     else:
         act = simulate_actuators(t, fi.cmd_t, fi.u, cfg)

@@ -2,7 +2,8 @@
 
 A coefficient is *not determined* when its 1-sigma is larger than ``rel_limit`` times its
 magnitude, or (when the config gives an a-priori sigma) when the flight did not at least halve
-the a-priori sigma.  The manoeuvres that excite
+the a-priori sigma; an estimate on the wrong side of its config ``sign`` is *sign violated*.
+Both keep the config's a-priori value and sigma in the written section.  The manoeuvres that excite
 each term follow Laupre and Skaloud (2020): a combination of level flight at several speeds,
 orbits and figure-eights, plus control doublets.
 """
@@ -14,7 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 import yaml
 
-from vdm_estimator.config import PlatformConfig
+from vdm_estimator.config import (
+    CONFIG_DIR,
+    KIND_MODELS,
+    CoefficientPrior,
+    ConfigError,
+    PlatformConfig,
+    generic_coefficients,
+)
 from vdm_estimator.identify.airdata import MIN_RELIABILITY
 from vdm_estimator.identify.solver import FitResult
 
@@ -70,6 +78,24 @@ class CoefReport:
     rel_sigma: float
     determined: bool
     reason: str = ""  #: why not determined (empty when determined)
+    sign: int = 0  #: the config's sign constraint (-1, 0, +1)
+    sign_violated: bool = False  #: the estimate is on the wrong side of ``sign``
+
+    @property
+    def has_prior(self) -> bool:
+        """The config gives an a-priori value (not a placeholder of a config without one)."""
+        return bool(np.isfinite(self.prior))
+
+    @property
+    def written(self) -> str:
+        """What the written section carries: ``identified``, ``kept prior`` (not determined),
+        ``sign violated`` (the prior kept; without one, the kind's generic prior) or
+        ``flight, not determined`` (no prior to keep)."""
+        if self.sign_violated:
+            return "sign violated"
+        if self.determined:
+            return "identified"
+        return "kept prior" if self.has_prior else "flight, not determined"
 
 
 def coefficient_reports(
@@ -78,6 +104,7 @@ def coefficient_reports(
     """Per-coefficient determination verdicts."""
     placeholders = set(cfg.extra.get("placeholder_coefficients", ()))
     prior = {c.name: c for c in cfg.coefficients if c.name not in placeholders}
+    signs = {c.name: c.sign for c in cfg.coefficients}
     out = []
     sigmas = res.sigmas()
     turb = {
@@ -98,11 +125,15 @@ def coefficient_reports(
         sigma = sigmas[name]
         p = prior.get(name)
         pv, ps = (p.value, p.sigma) if p is not None else (float("nan"), float("nan"))
+        sign = signs.get(name, 0)
+        violated = sign * value < 0
         has_prior = bool(np.isfinite(ps) and ps > 0)
         scale = max(abs(value), abs(pv) if has_prior else 0.0, ps if has_prior else 0.0, 1e-6)
         rel = sigma / scale
         reason = ""
-        if rel > rel_limit:
+        if violated:
+            reason = f"sign violated: estimate {value:.4g}, config sign {sign:+d}"
+        elif rel > rel_limit:
             reason = f"sigma {rel:.2f} of its magnitude"
         elif has_prior and sigma > 0.5 * ps:
             reason = "the flight did not halve the a-priori sigma"
@@ -110,7 +141,7 @@ def coefficient_reports(
             reason = f"turbulence: its equation explains < {MIN_EXPLAINED:.0%} of the variance"
         elif name in turb:
             reason = "turbulence: the flight's angle excitation is mostly gust"
-        out.append(CoefReport(name, value, sigma, pv, ps, rel, not reason, reason))
+        out.append(CoefReport(name, value, sigma, pv, ps, rel, not reason, reason, sign, violated))
     return out
 
 
@@ -155,11 +186,20 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
                 f"unmodelled {grp} {term} term: {v:.4g} +- {sig[name]:.2g} {u_str} "
                 "(not in the VDM: nuisance)"
             )
-    lines.append("coefficient   value        sigma       prior        rel.sigma  determined")
+    lines.append(
+        "coefficient   value        sigma       prior        rel.sigma  sign  determined  written"
+    )
     for r in reps:
         lines.append(
             f"{r.name:12s} {r.value: .5g}  {r.sigma:.3g}  {r.prior: .5g}  {r.rel_sigma:8.3f}  "
-            f"{'yes' if r.determined else 'NO'}"
+            f"{'+-'[r.sign < 0] if r.sign else ' '}     {'yes' if r.determined else 'NO ':10s}  "
+            f"{r.written}"
+        )
+    kept = [r.name for r in reps if r.written in ("kept prior", "sign violated")]
+    if kept:
+        lines.append(
+            f"written at the a-priori value and sigma ({len(kept)} of {len(reps)}): "
+            + ", ".join(kept)
         )
     bad = [r for r in reps if not r.determined]
     if bad:
@@ -170,67 +210,78 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
 
 
 def coefficients_yaml(
-    reps: list[CoefReport],
-    cfg: PlatformConfig,
-    label: str,
-    keep_prior_if_undetermined: bool = True,
-    sigma_floor: float = 0.2,
-    posterior: bool = False,
+    reps: list[CoefReport], cfg: PlatformConfig, label: str, sigma_floor: float = 0.2
 ) -> str:
-    """The ``coefficients:`` section in the platform config's format (value, sigma, unit,
-    description, source).
+    """The ``coefficients:`` section in the platform config's format (value, sigma, sign, unit,
+    description, source): it replaces the config's section as is (``load_platform_config``).
 
-    Undetermined coefficients: with ``posterior`` (the fit used the config's a-priori values as
-    a Gaussian prior) they keep the fit's value, i.e. the posterior, which stays near the
-    a-priori value but moved with the determined coefficients it is correlated with. Writing the
-    a-priori value instead breaks that consistency: on a TP2 calibration flight the thrust
-    constant C_FT1 (determined, 0.115) was fitted together with C_FT2 / C_FT3 at -0.073 / -0.165,
-    and was written next to their a-priori -0.060 / -0.108. Measured on the six navigation
-    flights of ``tests/identify/test_outage_navigation.py``'s design: mean outage RMS 199 m with
-    the a-priori values, 195 m with the posterior (within the flights' noise; the choice rests
-    on the consistency argument). Without ``posterior`` (no prior in the fit,
-    where an undetermined value is unusable) they keep their a-priori value and sigma when the
-    config has one and ``keep_prior_if_undetermined``.
+    A coefficient the flight did not determine, or whose estimate is on the wrong side of its
+    ``sign``, is written with exactly the config's a-priori value and sigma ("kept prior",
+    "sign violated" in ``source``), as ``docs/new-platform.md`` promises. (Until issue 14 the
+    undetermined ones carried the fit's posterior with a 20 % sigma: ``C_Fz_alpha`` -0.5 +- 0.1
+    against a prior of -5.6 +- 5.6. On the six navigation flights of
+    ``tests/identify/test_outage_navigation.py``'s design the a-priori values navigated 199 m
+    mean outage RMS against 195 m with the posterior, within the flights' noise. The cost: a
+    determined coefficient fitted together with correlated undetermined ones is written next to
+    their priors, e.g. the thrust constant C_FT1 0.115 fitted with C_FT2 / C_FT3 at -0.073 /
+    -0.165, written next to their a-priori -0.060 / -0.108.) Without an
+    a-priori value (a config without ``coefficients``) an undetermined one carries the flight's
+    estimate, marked ``NOT DETERMINED``. Each coefficient keeps the config's ``sign`` field.
 
-    Written sigmas are at least ``sigma_floor * |value|``: the VDM is structurally simpler than
-    any airframe, so the navigation filter must keep room to adapt the coefficients to the
+    Identified sigmas are at least ``sigma_floor * |value|``: the VDM is structurally simpler
+    than any airframe, so the navigation filter must keep room to adapt the coefficients to the
     flight condition (a filter started from the tight statistical sigmas navigated a 5-minute
     outage far worse, ``tests/identify/test_outage_navigation.py``)."""
     units = _prior_fields(cfg, "unit")
     descs = _prior_fields(cfg, "description")
+    generic = _generic_priors(cfg) if any(not r.has_prior for r in reps) else {}
     table: dict[str, dict[str, object]] = {}
     for r in reps:
-        keep = (
-            keep_prior_if_undetermined
-            and not posterior
-            and not r.determined
-            and np.isfinite(r.prior)
-        )
-        value, sigma = (r.prior, r.prior_sigma) if keep else (r.value, r.sigma)
-        sigma = max(sigma, sigma_floor * abs(value), 1e-9)
-        if keep:
-            src = f"a priori (not determined by {label}: sigma {r.sigma:.3g}, "
-            src += f"rel. {r.rel_sigma:.2f})"
-        elif r.determined:
-            src = f"vdmnav identify {label}"
-        elif posterior and np.isfinite(r.prior):
-            src = f"vdmnav identify {label} (NOT DETERMINED: posterior, a priori {r.prior:.4g})"
+        est = f"estimate {r.value:.4g} +- {r.sigma:.3g}"
+        value: float
+        if r.written in ("kept prior", "sign violated") and r.has_prior:
+            value, sigma = r.prior, r.prior_sigma
+            src = f"a priori, {r.written} by vdmnav identify {label} ({r.reason}; {est})"
+        elif r.sign_violated and r.name in generic:  # no prior: the kind's generic one
+            value, sigma = generic[r.name].value, generic[r.name].sigma
+            src = f"generic a priori of kind {cfg.kind}, sign violated by vdmnav identify "
+            src += f"{label} ({est})"
         else:
-            src = f"vdmnav identify {label} (NOT DETERMINED)"
-        table[r.name] = {
-            "value": float(f"{value:.6g}"), "sigma": float(f"{sigma:.4g}"),
-            "unit": units.get(r.name, "-"), "description": descs.get(r.name, r.name), "source": src,
-        }  # fmt: skip
+            value = float(f"{r.value:.6g}")
+            sigma = float(f"{max(r.sigma, sigma_floor * abs(r.value), 1e-9):.4g}")
+            src = f"vdmnav identify {label}"
+            if not r.determined:
+                src += f" (NOT DETERMINED: {r.reason})"
+        entry: dict[str, object] = {"value": value, "sigma": sigma}
+        if r.sign and r.sign * value >= 0:
+            entry["sign"] = r.sign
+        entry.update(
+            unit=units.get(r.name) or "-", description=descs.get(r.name) or r.name, source=src
+        )
+        table[r.name] = entry
     return yaml.safe_dump(
         {"coefficients": table}, sort_keys=False, default_flow_style=None, width=200
     )
 
 
-def _prior_fields(cfg: PlatformConfig, key: str) -> dict[str, str]:
-    """Per-coefficient ``unit`` / ``description`` from the config's raw YAML (if readable)."""
+def _generic_priors(cfg: PlatformConfig) -> dict[str, CoefficientPrior]:
+    """The kind's generic a-priori coefficients (``config.generic_coefficients``)."""
     try:
-        with open(cfg.path) as fh:
-            raw = yaml.safe_load(fh)
-        return {str(k): str(v.get(key, "")) for k, v in (raw.get("coefficients") or {}).items()}
-    except (OSError, AttributeError, yaml.YAMLError):
+        return {c.name: c for c in generic_coefficients(cfg.kind)}
+    except (ConfigError, KeyError):
         return {}
+
+
+def _prior_fields(cfg: PlatformConfig, key: str) -> dict[str, str]:
+    """Per-coefficient ``unit`` / ``description`` from the config's raw YAML (if readable),
+    else from the kind's reference config (a config without ``coefficients``)."""
+    out: dict[str, str] = {}
+    for path in (CONFIG_DIR / f"{KIND_MODELS.get(cfg.kind, '')}.yaml", cfg.path):
+        try:
+            with open(path) as fh:
+                raw = yaml.safe_load(fh)
+            table = raw.get("coefficients") or {}
+            out.update({str(k): str(v[key]) for k, v in table.items() if key in v})
+        except (OSError, AttributeError, TypeError, yaml.YAMLError):
+            continue
+    return out
