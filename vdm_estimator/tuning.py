@@ -20,6 +20,8 @@ defaults below when a key is absent:
   gusts stay free while coasting (round 3 in ``docs/estimator.md``: freezing them, 0.05, pushed
   the gust-induced side force into the yaw); a random-walk wind keeps its own noise.
 - ``filter.coefficient_model.tau_s`` [s]: coefficient dynamics (:class:`CoefficientModel`).
+- ``filter.coasting.consider_gyro_bias``, ``consider_accel_bias`` (true/false): while coasting
+  the IMU bias blocks are consider states too (:class:`CoastingModel`).
 - ``filter.health.*``: limits of the integrity monitor (``core/health.py`` HealthLimits).
 - ``filter.recovery.*``: the sensor-rejection recovery policy (:class:`RecoveryPolicy`).
 - ``filter.init.bias_w_sigma_max`` [rad/s]: cap on the 1-sigma of the gyro bias handed over by
@@ -83,6 +85,32 @@ class CoefficientModel:
     tau_s: float = 0.0
 
 
+#: choices of ``filter.coasting.model_heading``
+MODEL_HEADING = ("always", "aided", "never")
+
+
+@dataclass(frozen=True)
+class CoastingModel:
+    """Which IMU bias blocks are consider states while coasting (``filter.coasting``).
+
+    Without GNSS the only information on the IMU biases comes through the vehicle model, whose
+    errors (coefficients, unmodelled side force, gusts) it would write into them: a gyro-bias z
+    steered by the yaw-moment model turns straight into heading error. A considered bias keeps
+    its estimate from the aided flight, its covariance keeps growing with its random walk and
+    enters every update (Schmidt-Kalman), as an inertial coaster would carry it.
+
+    ``model_heading`` (``filter.coasting.model_heading``): whether the model-based observations
+    (IMU through the force and moment models, pitot, baro, RPM; not GNSS) may correct the
+    heading "always", only while GNSS aids ("aided") or "never". Their only heading information
+    is the sideslip the side-force and yaw-moment models infer, which an unmodelled lateral
+    force or moment biases: measured on rtf15 and the JSBSim C172 the VDM's heading ran 9-25 deg
+    off over an 8-minute outage while the gyro-only coaster's stayed within 0.3 deg."""
+
+    consider_gyro_bias: bool = False
+    consider_accel_bias: bool = False
+    model_heading: str = "always"
+
+
 @dataclass(frozen=True)
 class InitCaps:
     """Caps on the initial covariance handed over by the conventional filter (0: none)."""
@@ -99,6 +127,7 @@ class Tuning:
     init: InitCaps = InitCaps()
     coef: CoefficientModel = CoefficientModel()
     health: HealthLimits = HealthLimits()
+    coasting: CoastingModel = CoastingModel()
 
 
 #: unit of each ``filter.health`` key (the :class:`HealthLimits` fields)
@@ -135,7 +164,19 @@ def parse_tuning(r: Reader) -> Tuning:
     rec = RecoveryPolicy(_opt(r, "filter.recovery.after_s", "s", RecoveryPolicy().after_s, False))
     caps = InitCaps(_opt(r, "filter.init.bias_w_sigma_max", "rad/s", 0.0))
     coef = CoefficientModel(_opt(r, "filter.coefficient_model.tau_s", "s", 0.0, False))
-    return Tuning(wind, rec, caps, coef, _health(r))
+    d_c = CoastingModel()
+    mh = "filter.coasting.model_heading"
+
+    def flag(k: str) -> bool:
+        key = f"filter.coasting.{k}"
+        return r.boolean(key) if r.has(key) else bool(getattr(d_c, k))
+
+    coasting = CoastingModel(
+        flag("consider_gyro_bias"),
+        flag("consider_accel_bias"),
+        r.string(mh, MODEL_HEADING) if r.has(mh) else d_c.model_heading,
+    )
+    return Tuning(wind, rec, caps, coef, _health(r), coasting)
 
 
 def _health(r: Reader) -> HealthLimits:

@@ -25,6 +25,14 @@ from vdm_estimator.core.kernels import (
 )
 from vdm_estimator.core.model import Arr, PlatformModel, SensorModel, check_sizes
 
+#: aiding streams: they may correct the heading whatever ``heading_from_model`` says
+AIDING_SENSORS = frozenset(("gnss_pos", "gnss_vel"))
+
+#: measurement rows of a stream that come through the vehicle model (the rest measure a state
+#: directly): the IMU's accelerometer rows, not its gyro rows, which measure the body rate and
+#: legitimately correct the attitude the model's rate integrated; other streams: all rows
+MODEL_ROWS = {"imu": 3}
+
 #: largest innovation magnitude the recovery inflation uses (units of the sensor, m or m/s)
 MAX_INFLATE = 1.0e6
 
@@ -69,6 +77,13 @@ class EKF:
         self._mask_aided = np.ones(n_dx)
         self._mask_coast = np.asarray(getattr(platform, "coast_gain_mask", self._mask_aided))
         self._hold = getattr(platform, "hold_coefficients", None)
+        # the platform's ``model_heading`` policy: whether model-based observations (all but
+        # GNSS; of the IMU its accelerometer rows) may turn the heading "always", only while
+        # aided ("aided") or "never"; where not, their gain's heading direction is projected
+        # out (a consider direction, Joseph-exact P)
+        self._att0 = -1 if platform.quat is None else int(getattr(platform, "att_dx_start", -1))
+        self._heading_policy = str(getattr(platform, "model_heading", "always"))
+        self._proj = np.eye(3)
         self._x_good = self.x.copy()
         self._P_good = self.P.copy()
         if not hasattr(self, "coasting"):
@@ -127,7 +142,19 @@ class EKF:
         """
         sensor.observe(self.x, u, z, y, H)
         mask = self._mask_coast if self.coasting else self._mask_aided
-        ok, nis = joseph_update(self.P, H, R, y, float(sensor.gate), force, self._dx, mask)
+        pol = self._heading_policy
+        model_based = sensor.name not in AIDING_SENSORS
+        p0 = (
+            self._att0
+            if model_based and (pol == "never" or (pol == "aided" and self.coasting))
+            else -1
+        )
+        if p0 >= 0:
+            self._heading_projector()
+        rows = MODEL_ROWS.get(sensor.name, int(R.shape[0]))
+        ok, nis = joseph_update(
+            self.P, H, R, y, float(sensor.gate), force, self._dx, mask, p0, self._proj, rows
+        )
         if not ok:
             return UpdateResult(False, nis)
         self.platform.retract(self.x, self._dx, self._x_new)
@@ -137,6 +164,16 @@ class EKF:
             self._constrain(self.x)
         self._guard()
         return UpdateResult(True, nis)
+
+    def _heading_projector(self) -> None:
+        """``proj = I - r r^T`` with ``r`` the local down axis in body axes (third row of the
+        body-to-NED rotation): a body-frame attitude correction ``M dtheta`` has no component
+        about the vertical, i.e. leaves the heading alone (``docs/estimator.md``, round 6)."""
+        q0 = self._q0
+        a, b, c, d = self.x[q0], self.x[q0 + 1], self.x[q0 + 2], self.x[q0 + 3]
+        r = np.array([2.0 * (b * d - a * c), 2.0 * (c * d + a * b), a * a - b * b - c * c + d * d])
+        r /= np.linalg.norm(r)
+        np.subtract(np.eye(3), np.outer(r, r), out=self._proj)
 
     def inflate_for(self, idx: Arr, y: Arr) -> None:
         """Recovery (``docs/estimator.md``): decorrelate the error-state elements ``idx`` from

@@ -11,13 +11,27 @@ Arr = npt.NDArray[np.float64]
 
 @numba.njit(cache=True)
 def joseph_update(
-    P: Arr, H: Arr, R: Arr, y: Arr, gate: float, force: bool, dx_out: Arr, gain_mask: Arr
+    P: Arr,
+    H: Arr,
+    R: Arr,
+    y: Arr,
+    gate: float,
+    force: bool,
+    dx_out: Arr,
+    gain_mask: Arr,
+    proj0: int,
+    proj: Arr,
+    proj_rows: int,
 ) -> tuple[bool, float]:  # pragma: no cover - compiled
     """Gated Kalman update in Joseph form, in place on ``P`` (n, n).
 
     ``gain_mask`` (n,) multiplies the rows of ``K``: 1 estimates an element, 0 makes it a
     consider parameter (Schmidt-Kalman: used with its covariance, never corrected; the Joseph
-    form below is the exact covariance of any gain, so ``P`` stays honest).
+    form below is the exact covariance of any gain, so ``P`` stays honest). ``proj0 >= 0``:
+    the three gain rows from ``proj0`` are multiplied by ``proj`` (3, 3) in the columns of the
+    first ``proj_rows`` measurement elements, a projector that makes one direction of that
+    block a consider direction for those elements the same way (the heading of a body-frame
+    attitude error against the accelerometer rows of the IMU: ``core/ekf.py``).
 
     ``S = H P H^T + R``; ``nis = y^T S^-1 y``; if ``nis <= gate`` (or ``force``):
     ``K = P H^T S^-1``, ``P <- (I - K H) P (I - K H)^T + K R K^T``, ``dx = K y``. The Joseph
@@ -71,6 +85,11 @@ def joseph_update(
         if gain_mask[c] != 1.0:
             for i in range(m):
                 Kt[i, c] *= gain_mask[c]
+    if proj0 >= 0:
+        for i in range(min(proj_rows, m)):
+            k0, k1, k2 = Kt[i, proj0], Kt[i, proj0 + 1], Kt[i, proj0 + 2]
+            for r in range(3):
+                Kt[i, proj0 + r] = proj[r, 0] * k0 + proj[r, 1] * k1 + proj[r, 2] * k2
     # Joseph form (I-KH) P (I-KH)^T + K R K^T, expanded exactly (valid for any K):
     # P - K B^T - B K^T + K S K^T, at O(n^2 m) cost
     KS = np.zeros((n, m))
@@ -152,7 +171,9 @@ def covariance_predict(P: Arr, F: Arr, G: Arr, qc: Arr, dt: float) -> None:  # p
                 acc += M[i, cols[j, c]] * vals[j, c]
             P[i, j] = acc
             P[j, i] = acc
-    # + G diag(qc) G^T dt, column by column of the (sparse) G
+    # + G diag(qc) G^T dt, column by column of the (sparse) G. First order: the second-order
+    # terms (F Q + Q F^T) dt^2 / 2 + F Q F^T dt^3 / 3 were measured (docs/estimator.md, round 6)
+    # and made every long outage worse with this tuning (rtf15 474 -> 936 m)
     rows = np.zeros(n, dtype=np.int64)
     for w in range(nw):
         r = 0

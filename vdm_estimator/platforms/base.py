@@ -82,6 +82,9 @@ class VdmPlatform:
         self._dpos0 = self.layout.sdx("pos").start
         self._q0 = self.layout.sx("quat").start
         self._att0 = self.layout.sdx("att").start
+        #: start of the body-frame attitude error and the heading policy (``core/ekf.py``)
+        self.att_dx_start = self._att0
+        self.model_heading = self.tuning.coasting.model_heading
         wm = self.tuning.wind
         # vertical wind as first-order Gauss-Markov (hand-coded on top of the generated f, F)
         self._gm = -1.0 / wm.vertical_tau_s if wm.vertical_tau_s > 0 else 0.0
@@ -100,6 +103,10 @@ class VdmPlatform:
         and the consider mask used while coasting (``docs/estimator.md``, round 5)."""
         #: gain mask of the updates while coasting: 0 on the coefficient (consider) elements
         self.coast_gain_mask = np.ones(self.n_dx)
+        co = self.tuning.coasting
+        for block, on in (("bias_w", co.consider_gyro_bias), ("bias_f", co.consider_accel_bias)):
+            if on and block in self.layout.error_blocks:
+                self.coast_gain_mask[self.layout.sdx(block)] = 0.0
         self._c_gm = 0.0
         self._hold = False
         if self.reduced:
