@@ -9,35 +9,23 @@ numpy), so ``P`` stays honest.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import yaml
 
-from shared.rotations import euler_from_quat, quat_conj, quat_from_euler, quat_log, quat_mult
+from shared.rotations import euler_from_quat, quat_conj, quat_log, quat_mult
 from vdm_estimator.config import CONFIG_DIR, ConfigError, load_platform_config
 from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.initialise import initial_state
 from vdm_estimator.platforms import load_platform
 from vdm_estimator.sensors import build_sensors
 
+from .conventional import Nav
+
 ON = {"value": True, "unit": "-", "description": "test"}
-
-
-class Nav:
-    def __init__(self) -> None:
-        self.t_ns = 0
-        self.lla = np.array([math.radians(46.5), math.radians(6.6), 500.0])
-        self.v_n = np.array([20.0, 10.0, -1.0])
-        self.q_nb = quat_from_euler(0.1, 0.05, 0.4)
-        self.bias_f = np.array([0.01, 0.02, -0.03])
-        self.bias_w = np.array([1e-4, 0.0, -1e-4])
-        A = np.random.default_rng(0).normal(size=(15, 15))
-        self.covariance = A @ A.T * 1e-3 + np.eye(15) * 1e-4
-        self.wind_n: np.ndarray | None = None
-        self.wind_cov: np.ndarray | None = None
 
 
 def _config(tmp: Path, coasting: dict[str, object]) -> Path:
@@ -52,11 +40,11 @@ ACC_ONLY = np.array([0.4, -0.6, 0.3, 0.0, 0.0, 0.0])  # accelerometer innovation
 BOTH = np.array([0.4, -0.6, 0.3, 0.01, -0.02, 0.015])
 
 
-def _imu_update(
-    cfg_path: Path | str, coasting: bool, innovation: np.ndarray = ACC_ONLY
-) -> tuple[EKF, np.ndarray, np.ndarray]:
-    """One IMU update from a consistent state with the given innovation; returns the filter,
-    the state and the covariance before."""
+def _imu_setup(
+    cfg_path: Path | str, coasting: bool, innovation: np.ndarray
+) -> tuple[EKF, Any, np.ndarray, np.ndarray, np.ndarray]:
+    """A filter at a consistent state and an IMU measurement with the given innovation:
+    ``(ekf, imu sensor, u, z, R)``."""
     cfg = load_platform_config(cfg_path)
     pl = load_platform(cfg)
     u = np.array([0.6, 0.05, -0.1, 0.02])
@@ -65,14 +53,21 @@ def _imu_update(
     ekf.coasting = coasting
     imu = next(s for s in build_sensors(cfg) if s.name == "imu")
     imu.bind(pl)
-    z = np.zeros(6)
     y, H = np.zeros(6), np.zeros((6, pl.n_dx))
-    imu.observe(ekf.x, u, z, y, H)  # predicted measurement -> z: innovation 0, then bias it
-    z = -y + innovation
+    imu.observe(ekf.x, u, np.zeros(6), y, H)  # y = -h(x): z = h(x) + innovation
     R = np.diag([0.25**2] * 3 + [0.002**2] * 3)
+    return ekf, imu, u, -y + innovation, R
+
+
+def _imu_update(
+    cfg_path: Path | str, coasting: bool, innovation: np.ndarray = ACC_ONLY
+) -> tuple[EKF, np.ndarray, np.ndarray]:
+    """One IMU update with the given innovation; returns the filter, the state and the
+    covariance before."""
+    ekf, imu, u, z, R = _imu_setup(cfg_path, coasting, innovation)
     x0, P0 = ekf.x.copy(), ekf.P.copy()
-    res = ekf.update(imu, z, R, u, y, H)
-    assert res.accepted
+    y, H = np.zeros(6), np.zeros((6, ekf.platform.n_dx))
+    assert ekf.update(imu, z, R, u, y, H).accepted
     return ekf, x0, P0
 
 
@@ -121,20 +116,10 @@ def test_covariance_is_the_joseph_form_of_the_gain_used(tmp_path: Path, policy: 
     """P after the update equals (I - K'H) P (I - K'H)^T + K' R K'^T for the masked gain K'
     with its accelerometer columns projected (rebuilt in numpy), symmetric, positive definite."""
     path = _config(tmp_path, {"consider_gyro_bias": ON, "model_heading": policy})
-    cfg = load_platform_config(path)
-    pl = load_platform(cfg)
-    u = np.array([0.6, 0.05, -0.1, 0.02])
-    x, P = initial_state(pl, Nav(), u, omega_b=np.array([0.05, 0.02, 0.1]), tas=22.0)
-    ekf = EKF(pl, x, P)
-    ekf.coasting = True
-    imu = next(s for s in build_sensors(cfg) if s.name == "imu")
-    imu.bind(pl)
-    y, H = np.zeros(6), np.zeros((6, pl.n_dx))
-    z = np.zeros(6)
-    imu.observe(ekf.x, u, z, y, H)
-    z = -y + BOTH
-    R = np.diag([0.25**2] * 3 + [0.002**2] * 3)
+    ekf, imu, u, z, R = _imu_setup(path, True, BOTH)
+    pl = ekf.platform
     P0 = ekf.P.copy()
+    y, H = np.zeros(6), np.zeros((6, pl.n_dx))
     imu.observe(ekf.x, u, z, y, H)
     Hc = H.copy()
     K = P0 @ Hc.T @ np.linalg.inv(Hc @ P0 @ Hc.T + R)
