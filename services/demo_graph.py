@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
-from services.up import Graph, GraphOptions
+from services.up import Graph, GraphOptions, qgc_extra
 from services.vdm.service import NAV_VDM_REPLAY
 from shared import keys
 from shared.messages import GnssOutageCommand, MessageError, NavSolution, decode, encode
@@ -142,6 +142,7 @@ def run_graph_demo(
     cc: str = "sync",
     giinav_every: int = 2,
     dead_reckoning: bool = True,
+    qgc: str | None = None,
 ) -> dict[str, Any]:
     """Run the graph on ``flight`` at ``speed`` x real time, inject an outage of ``outage_s``
     flight seconds at ``outage_at_s`` after the flight's start, collect the solutions.
@@ -151,7 +152,8 @@ def run_graph_demo(
     from shared.flightlog import read_flight
 
     info = read_flight(flight).info
-    o = GraphOptions(Path(flight), Path(out_dir), speed, port, cc=cc, giinav_every=giinav_every)
+    o = GraphOptions(Path(flight), Path(out_dir), speed, port, cc=cc, giinav_every=giinav_every,
+                     extra=qgc_extra(qgc))  # fmt: skip
     stop = threading.Event()
     with Graph(o) as g:
         assert g.session is None

@@ -397,6 +397,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--certs", type=Path,
                    help="certificate directory (vdmnav certs; default OUT_DIR/certs)")  # fmt: skip
     p.add_argument("--no-record", action="store_true", help="run without the recorder")
+    p.add_argument("--qgc", metavar="URL",
+                   help="the GCS bridge also speaks MAVLink to QGroundControl at URL "
+                        "(pymavlink URL, e.g. udpout:127.0.0.1:14550)")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -411,7 +414,7 @@ def run(args: argparse.Namespace) -> int:
                          args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
                          sim=args.sim, seed=args.seed, duration_s=args.duration,
                          tls=not args.no_tls, certs=args.certs,
-                         recorder=not args.no_record)  # fmt: skip
+                         recorder=not args.no_record, extra=qgc_extra(args.qgc))  # fmt: skip
     except (ValueError, KeyError) as exc:
         print(f"vdmnav up: {exc}", file=sys.stderr)
         return 2
@@ -428,6 +431,11 @@ def run(args: argparse.Namespace) -> int:
         print(g.failure, file=sys.stderr)
         return 1
     return 0 if all(c == 0 for c in codes.values()) else 1
+
+
+def qgc_extra(url: str | None) -> dict[str, list[str]]:
+    """The GCS bridge's extra options for ``--qgc URL`` (none without)."""
+    return {} if not url else {"gcs_bridge": ["--qgc", url]}
 
 
 def _default_platform(sim: str | None) -> str:

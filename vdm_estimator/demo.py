@@ -28,6 +28,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "--speed", type=float, default=8.0, help="replay speed of the graph (x real time)"
     )
     p.add_argument("--offline", action="store_true", help="offline runner instead of the graph")
+    p.add_argument(
+        "--qgc", metavar="URL", help="the graph's GCS bridge also speaks MAVLink to QGC at URL"
+    )
     p.set_defaults(func=run)
 
 
@@ -61,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
             return 1
         start_s, dur_s = outages[0]
         print(f"service graph at {args.speed:g}x, outage {dur_s:.0f} s injected at {start_s:.0f} s")
-        res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s)
+        res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s, qgc=args.qgc)
         sol = Path(res["solution"])
         bad = {k: c for k, c in res["codes"].items() if c != 0}
         if bad:

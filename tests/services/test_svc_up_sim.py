@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from svc_helpers import REPO, free_port
@@ -80,3 +81,36 @@ def test_up_needs_exactly_one_source(tmp_path: Path) -> None:
     cp = subprocess.run(run + ["--sim", "nosuch"], cwd=REPO, capture_output=True, text=True,
                         timeout=60)  # fmt: skip
     assert cp.returncode == 2 and "unknown scenario" in cp.stderr, cp.stderr
+
+
+def test_up_qgc_speaks_mavlink_from_the_graph(tmp_path: Path) -> None:
+    """``vdmnav up --qgc URL``: the graph's GCS bridge sends the VDM's solution over MAVLink
+    (a pymavlink listener on real UDP sees heartbeats and positions near the flight's)."""
+    from pymavlink import mavutil
+
+    port = free_port()
+    qgc: Any = mavutil.mavlink_connection(
+        f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common"
+    )
+    run = [sys.executable, "-m", "vdm_estimator.cli", "up", "--sim", "short", "--duration", "30",
+           "--speed", "5", "--exit-after-replay", "--no-record", "-o", str(tmp_path),
+           "--port", str(free_port()), "--qgc", f"udpout:127.0.0.1:{port}"]  # fmt: skip
+    proc = subprocess.Popen(run, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    seen: dict[str, int] = {}
+    lat: list[float] = []
+    try:
+        while proc.poll() is None:
+            msg = qgc.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            seen[msg.get_type()] = seen.get(msg.get_type(), 0) + 1
+            if msg.get_type() == "GLOBAL_POSITION_INT":
+                lat.append(msg.lat * 1e-7)
+        out = proc.communicate(timeout=60)[0].decode()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        qgc.close()
+    assert proc.returncode == 0, out[-2000:]
+    assert seen.get("HEARTBEAT", 0) >= 3 and seen.get("ATTITUDE", 0) >= 10, seen
+    assert len(lat) >= 10 and np.ptp(lat) < 0.1, (len(lat), lat[:3])  # one flight's area
