@@ -13,7 +13,8 @@ already has the first returning fix) and each method:
   a non-finite or a > 10 km error inside the outage, or a pre-outage level over 100 m);
 - ``nees_pos_h``, ``nees_vel_h``: normalised estimation error squared per degree of freedom of
   the horizontal position and velocity over the outage, ``mean((e_N/s_N)^2 + (e_E/s_E)^2) / 2``
-  with the method's own 1-sigma (1 is an honest covariance; ``None`` without a sigma).
+  with the method's own 1-sigma (1 is an honest covariance; ``None`` without a sigma); against a
+  reference with its own position sigma (GNSS fixes) the two variances add.
 
 Errors are evaluated at the reference's time stamps, the method's positions interpolated linearly.
 """
@@ -123,6 +124,8 @@ def _nees_h(
         return None
     t = ref.t_ns[inside]
     s = sol.interp(sigma, t)
+    if what == "pos" and ref.sigma_pos is not None:  # a noisy reference (GNSS fixes)
+        s = np.sqrt(s**2 + ref.sigma_pos[inside] ** 2)
     if what == "pos":
         e = ned_error(sol.interp_lla(t), ref.lla[inside])
     else:
