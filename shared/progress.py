@@ -141,3 +141,22 @@ class Progress:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+#: makes the :class:`Progress` of one pass: ``(label, total_s) -> Progress``
+ProgressFactory = Callable[[str, float], Progress]
+
+
+def silent(label: str, total_s: float) -> Progress:
+    """A :data:`ProgressFactory` that never draws (the libraries' default)."""
+    return Progress(total_s, label, enabled=False)
+
+
+def command_progress(quiet: bool) -> ProgressFactory:
+    """The factory a command passes to a library: on stderr, drawn on a terminal unless
+    ``quiet``."""
+
+    def make(label: str, total_s: float) -> Progress:
+        return Progress.for_command(total_s, label, quiet)
+
+    return make

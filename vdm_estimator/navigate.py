@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from shared import keys
 from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSample, Message
+from shared.progress import ProgressFn, add_quiet_argument
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.config_model import check_model
 from vdm_estimator.core.manager import ResourceManager
@@ -125,9 +126,11 @@ def run_navigation(
     reduce_after_s: float | None = None,
     vdm_sensors: tuple[str, ...] | None = None,
     giinav_config: GiiNavConfig | None = None,
+    progress: ProgressFn | None = None,
 ) -> dict[str, Any]:
     """Run GiiNav and the VDM filter over ``(suffix, arrival_ns, msg)``; returns raw arrays
-    (``vdm_estimator.navigate_methods`` turns them into a solution file)."""
+    (``vdm_estimator.navigate_methods`` turns them into a solution file). ``progress`` is
+    called with each message's ``t_ns``."""
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
     gii = GiiNav(giinav_config or GiiNavConfig(lever_gnss=lever))  # type: ignore[arg-type]
     rec = _Recorder()
@@ -142,6 +145,8 @@ def run_navigation(
     resets: list[tuple[int, int]] = []  # (t_ns, health flags) of each health reset
     retired: list[ResourceManager] = []  # filters replaced by a reset (their counters)
     for suffix, now, msg in messages:
+        if progress is not None:
+            progress(msg.t_ns)
         if suffix in GNSS and in_outage(msg.t_ns, outages):
             continue
         if isinstance(msg, Airspeed) and not pitot:
@@ -278,12 +283,14 @@ def add_parser(subparsers: Any) -> None:
     )
     p.add_argument("-o", "--output", type=solution_path, required=True,
                    help="solution file: .npz, .mcap (JSON, Foxglove) or .csv")  # fmt: skip
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``vdmnav navigate``."""
     from shared.flightlog import FlightLogError, read_flight
+    from shared.progress import command_progress
     from vdm_estimator.config import ConfigError
     from vdm_estimator.navigate_methods import navigate_methods
     from vdm_estimator.solution_io import write_solution
@@ -300,7 +307,8 @@ def run(args: argparse.Namespace) -> int:
     spans = args.outage if args.outage is not None else list(info.outages)
     if args.outage is not None and info.duration_s > 0:
         check_spans(spans, info.duration_s)
-    sol = navigate_methods(flight, cfg, spans, args.methods, args.reduce_after, args.imu)
+    sol = navigate_methods(flight, cfg, spans, args.methods, args.reduce_after, args.imu,
+                           command_progress(args.quiet))  # fmt: skip
     empty = [m for m, a in sol.methods.items() if not len(a.get("t_ns", ()))]
     if not sol.methods or len(empty) == len(sol.methods):
         print(f"error: {args.flight}: no usable data: no method produced a solution")

@@ -21,6 +21,7 @@ import numpy as np
 from shared import keys
 from shared.flightlog import FlightLog
 from shared.messages import Airspeed, GnssPos, GnssVel, ImuSample
+from shared.progress import ProgressFactory, ProgressFn, silent
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.health import FLAGS, RESET_FLAGS, flag_names
 from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_reckoning
@@ -121,13 +122,18 @@ def _per_epoch_step_ms(t_ns: np.ndarray, raw: dict[str, Any]) -> np.ndarray:
     return out
 
 
-def _events(flight: FlightLog, cfg: PlatformConfig) -> Iterator[SensorEvent]:
+def _events(
+    flight: FlightLog, cfg: PlatformConfig, progress: ProgressFn | None = None
+) -> Iterator[SensorEvent]:
     """The flight's IMU, GNSS and airspeed samples as GiiNav events, in arrival order (GNSS
-    sigmas by the rule of :mod:`vdm_estimator.sensor_sigma`)."""
+    sigmas by the rule of :mod:`vdm_estimator.sensor_sigma`); ``progress`` gets each
+    sample's ``t_ns``."""
     sig = GnssSigmas(cfg)
     suffixes = (keys.IMU, keys.GNSS_POS, keys.GNSS_VEL, keys.AIRSPEED)
     last_imu = -1
     for _, _, m in flight.messages(suffixes):
+        if progress is not None:
+            progress(m.t_ns)
         if isinstance(m, ImuSample):
             if m.t_ns > last_imu:  # GiiNav needs increasing IMU time
                 last_imu = m.t_ns
@@ -160,9 +166,21 @@ def navigate_methods(
     methods: Sequence[str],
     reduce_after_s: float | None = None,
     imu: str | None = None,
+    progress: ProgressFactory | None = None,
 ) -> Solution:
-    """Run ``methods`` over ``flight`` with GNSS withheld in ``spans`` ((start_s, duration_s))."""
+    """Run ``methods`` over ``flight`` with GNSS withheld in ``spans`` ((start_s, duration_s)).
+    ``progress`` makes the progress report of each pass over the flight (default: none)."""
     info = flight.info
+    make = progress or silent
+    n_pass = sum(1 for m in methods if m in VDM_VARIANTS) or int("ins" in methods)
+    n_pass += int("dead_reckoning" in methods)
+    k_pass = 0
+
+    def label(name: str) -> str:
+        nonlocal k_pass
+        k_pass += 1
+        return f"navigate {name} ({k_pass}/{n_pass})"
+
     outages = outage_windows_ns(info.t0_ns, spans)
     noise = _imu_noise(flight, imu)
     lever = tuple(g - i for g, i in zip(cfg.r_bG, cfg.r_bI, strict=True))
@@ -181,7 +199,9 @@ def navigate_methods(
         vcfg = _with_airspeed(cfg) if name == "vdm_airspeed" else cfg
         reduce = -1.0 if name == "vdm_full" else reduce_after_s
         t = time.perf_counter()
-        raw = run_navigation(flight.messages(), vcfg, outages, reduce, None, gcfg)
+        with make(label(name), info.duration_s) as bar:
+            raw = run_navigation(flight.messages(), vcfg, outages, reduce, None, gcfg,
+                                 bar.callback(info.t0_ns))  # fmt: skip
         meta["wall_s"][name] = time.perf_counter() - t
         if name in VDM_VARIANTS and len(raw["t_ns"]):
             sol.add(name, **vdm_arrays(raw, cfg.model))
@@ -195,7 +215,9 @@ def navigate_methods(
                     q_nb=raw["giinav_q_nb"], sigma=raw["giinav_sigma_pos"])  # fmt: skip
     if "dead_reckoning" in methods:
         t = time.perf_counter()
-        res = run_events(wind_dead_reckoning(gcfg), _events(flight, cfg), outages)
+        with make(label("dead_reckoning"), info.duration_s) as bar:
+            events = _events(flight, cfg, bar.callback(info.t0_ns))
+            res = run_events(wind_dead_reckoning(gcfg), events, outages)
         meta["wall_s"]["dead_reckoning"] = time.perf_counter() - t
         ok = res.aligned
         sol.add("dead_reckoning", t_ns=res.t_ns[ok], lla=res.lla[ok], v_n=res.v_n[ok],
