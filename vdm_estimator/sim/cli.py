@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from shared.progress import add_quiet_argument, command_progress
 from vdm_estimator.sim import options as opt
 from vdm_estimator.sim.output import write_flight
 from vdm_estimator.sim.runner import SimSettings, SimulationError, simulate, summary
@@ -94,6 +95,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
     )
     p.add_argument("-o", "--output", type=Path, help="output flight log (.mcap)")
     p.add_argument("--list", action="store_true", help="list the scenarios and exit")
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
@@ -118,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_jsbsim(args, settings)
     t = time.perf_counter()
     try:
-        sim = simulate(args.scenario, settings)
+        sim = simulate(args.scenario, settings, command_progress(args.quiet))
         n = write_flight(sim, args.output)
     except (KeyError, ValueError, SimulationError, OSError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
@@ -151,7 +153,7 @@ def _run_jsbsim(args: argparse.Namespace, settings: SimSettings) -> int:
     t = time.perf_counter()
     try:
         jr = simulate_jsbsim(args.scenario, args.aircraft_dir, args.model, settings,
-                             args.jsbsim_config)  # fmt: skip
+                             args.jsbsim_config, command_progress(args.quiet))  # fmt: skip
         t_fly = time.perf_counter() - t
         n = write_flight(jr.run, args.output, flight_info_jsbsim(jr))
     except (KeyError, ValueError, SimulationError, OSError, JsbsimModelError, JsbsimTrimError,

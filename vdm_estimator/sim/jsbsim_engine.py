@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from shared.flightlog import FlightInfo
+from shared.progress import ProgressFactory, silent
 from vdm_estimator.sim import layout as L  # noqa: N812
 from vdm_estimator.sim import missions as ms
 from vdm_estimator.sim.autopilot import (
@@ -190,12 +191,14 @@ def _native_trim(tj: JsbsimTrim, row: Arr, omega: Arr, kind: str) -> Trim:
 
 def simulate_jsbsim(name: str, aircraft_dir: str | Path, model: str,
                     settings: SimSettings | None = None,
-                    config: Path | None = None) -> JsbsimRun:  # fmt: skip
+                    config: Path | None = None,
+                    progress: ProgressFactory | None = None) -> JsbsimRun:  # fmt: skip
     """Fly scenario ``name`` with JSBSim model ``model`` of ``aircraft_dir`` (its flight config:
     ``config`` or ``configs/sim/jsbsim/<model>.yaml``). Deterministic in ``settings.seed``.
     Raises ``KeyError`` (unknown scenario), ``ValueError`` (bad settings, config),
     :class:`~vdm_estimator.sim.jsbsim_frames.JsbsimModelError` (model not found),
-    :class:`SimulationError` (crash) and the trim / control-sign errors."""
+    :class:`SimulationError` (crash) and the trim / control-sign errors. ``progress`` makes
+    the progress report of the flight (after trim and settling)."""
     import jsbsim
 
     check_model(Path(aircraft_dir), model)
@@ -256,19 +259,21 @@ def simulate_jsbsim(name: str, aircraft_dir: str | Path, model: str,
     cmds: list[list[float]] = []
     dt_ap = 1.0 / clock.rate_hz
     what = f"scenario {name!r} seed {st.seed} on JSBSim {model}"
-    for k in range(n_steps + 1):
-        fl.read(bool(tick[k]) or k % se == 0)
-        steps[k] = fl.raw
-        if tick[k]:
-            fl.tick(k * dt, wind[k], legs, s_ap, dt_ap, u)
-            cmds.append([float(k), k * dt, *u.tolist()])
-        if k % se == 0:
-            rows[k // se] = fl.row
-            urows[k // se] = u
-            fl.check(k * dt, what)
-        if k < n_steps:
-            reader.set_wind(wind[k + 1])
-            fdm.run()
+    with (progress or silent)(f"simulate {name} (JSBSim {model})", duration) as bar:
+        for k in range(n_steps + 1):
+            fl.read(bool(tick[k]) or k % se == 0)
+            steps[k] = fl.raw
+            if tick[k]:
+                fl.tick(k * dt, wind[k], legs, s_ap, dt_ap, u)
+                cmds.append([float(k), k * dt, *u.tolist()])
+            if k % se == 0:
+                rows[k // se] = fl.row
+                urows[k // se] = u
+                fl.check(k * dt, what)
+                bar.update(k * dt)
+            if k < n_steps:
+                reader.set_wind(wind[k + 1])
+                fdm.run()
     store = _store(steps, rows, urows, wind, se, dt, ac.r_bI)
     run = SimRun(sc, st, truth, tr, clock, store, np.array(cmds), dt, se * dt, imu_cfg, sens,
                  h0, duration)  # fmt: skip

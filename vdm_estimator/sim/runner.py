@@ -6,17 +6,19 @@ Sensor messages are produced from the run by :mod:`vdm_estimator.sim.output`.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from shared.progress import ProgressFactory
 from vdm_estimator.sim import layout as L  # noqa: N812
 from vdm_estimator.sim import options as opt
 from vdm_estimator.sim.autopilot import NS_AP, S_HCMD
 from vdm_estimator.sim.clocks import ApClock, make_clock, tick_steps
 from vdm_estimator.sim.config import TruthModel, load_imu, load_sensors, load_truth, perturb
-from vdm_estimator.sim.integrate import run_loop
+from vdm_estimator.sim.integrate import run_loop, run_span
 from vdm_estimator.sim.missions import as_array
 from vdm_estimator.sim.scenarios import Scenario, get_scenario, home_lla
 from vdm_estimator.sim.trim import Trim, trim
@@ -204,16 +206,28 @@ def prepare(name: str, settings: SimSettings | None = None) -> Flight:
                   sim_rate // imu_rate, n_steps, duration)  # fmt: skip
 
 
-def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
+#: flight time flown per compiled call when progress is reported [s]
+PROGRESS_SPAN_S = 5.0
+
+
+def simulate(
+    name: str, settings: SimSettings | None = None, progress: ProgressFactory | None = None
+) -> SimRun:
     """Fly scenario ``name``; deterministic in ``settings.seed``. Raises
-    :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario."""
+    :class:`SimulationError` if the aircraft crashes, ``KeyError`` for an unknown scenario.
+    ``progress``: the flight is flown in spans of :data:`PROGRESS_SPAN_S` (the same result) and
+    each span's end reported to the progress it makes."""
     f = prepare(name, settings)
     s_ap = np.zeros(NS_AP)
     s_ap[S_HCMD] = f.h0
-    store, cmds, _, status = run_loop(
-        f.trim.x, f.trim.u, f.model.P, f.AP, f.legs, s_ap, f.wind, f.tick, f.dt,
-        1.0 / f.clock.rate_hz, f.store_every, f.ground + 5.0,
-    )  # fmt: skip
+    if progress is None:
+        store, cmds, _, status = run_loop(
+            f.trim.x, f.trim.u, f.model.P, f.AP, f.legs, s_ap, f.wind, f.tick, f.dt,
+            1.0 / f.clock.rate_hz, f.store_every, f.ground + 5.0,
+        )  # fmt: skip
+    else:
+        with progress(f"simulate {name}", f.duration_s) as bar:
+            store, cmds, status = _fly_in_spans(f, s_ap, bar.update)
     if status != 0:
         t_fail = store[-1, L.ST_T]
         what = "hit the ground" if status == 1 else "diverged numerically"
@@ -222,6 +236,28 @@ def simulate(name: str, settings: SimSettings | None = None) -> SimRun:
         )
     return SimRun(f.scenario, f.settings, f.model, f.trim, f.clock, store, cmds, f.dt,
                   f.dt_store, f.imu_cfg, f.sensors_cfg, f.h0, f.duration_s)  # fmt: skip
+
+
+def _fly_in_spans(f: Flight, s_ap: Arr, report: Callable[[float], None]) -> tuple[Arr, Arr, int]:
+    """:func:`run_loop`'s flight as consecutive :func:`run_span` calls; ``report(t_s)`` after
+    each. Returns (store rows, command rows, status)."""
+    x, u = f.trim.x.copy(), f.trim.u.copy()
+    n = len(f.tick)
+    span = max(f.store_every, int(round(PROGRESS_SPAN_S / f.dt)) // f.store_every * f.store_every)
+    stores: list[Arr] = []
+    cmds: list[Arr] = []
+    status = 0
+    dt_ap = 1.0 / f.clock.rate_hz
+    for k0 in range(0, n, span):
+        k1 = min(k0 + span, n)
+        st, cm, status = run_span(x, u, f.model.P, f.AP, f.legs, s_ap, f.wind, f.tick, f.dt,
+                                  dt_ap, f.store_every, f.ground + 5.0, k0, k1)  # fmt: skip
+        stores.append(st)
+        cmds.append(cm)
+        report(min(k1, n - 1) * f.dt)
+        if status != 0:
+            break
+    return np.concatenate(stores), np.concatenate(cmds), status
 
 
 def summary(run: SimRun) -> dict[str, float]:
