@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from shared.progress import add_quiet_argument
 from vdm_estimator.evaluation.report import METHOD_LABELS
 
 
@@ -40,10 +41,17 @@ def _cli(argv: list[str]) -> int:
 
 
 def run_case(
-    case: Case, work: Path, seed: int, duration: float | None, reuse: bool = False
+    case: Case,
+    work: Path,
+    seed: int,
+    duration: float | None,
+    reuse: bool = False,
+    quiet: bool = False,
 ) -> dict[str, Any]:
     """Simulate (cached), navigate and evaluate one case; returns the evaluation object.
-    ``reuse``: take the case's evaluation from an earlier run in ``work`` when there is one."""
+    ``reuse``: take the case's evaluation from an earlier run in ``work`` when there is one;
+    ``quiet``: no progress lines from simulate and navigate (they draw them on a terminal)."""
+    q = ["--quiet"] if quiet else []
     slug = case.label.replace(" ", "_").replace("/", "-").replace("%", "pc")
     flight = work / "flights" / f"{slug}.mcap"
     sol = work / "solutions" / f"{slug}.npz"
@@ -57,12 +65,12 @@ def run_case(
         argv = ["simulate", "--scenario", case.scenario, "--seed", str(seed), "-o", str(flight)]
         if duration:
             argv += ["--duration", str(duration)]
-        if _cli(argv + list(case.sim_args)) != 0:
+        if _cli(argv + list(case.sim_args) + q) != 0:
             raise RuntimeError(f"simulate failed for {case.label}")
     t = time.perf_counter()
     # exit 2: navigated, but a VDM run was unhealthy most of the flight (reported, kept)
-    if _cli(["navigate", str(flight), "--config", case.config, "-o", str(sol), *case.nav_args]) \
-            not in (0, 2):  # fmt: skip
+    if _cli(["navigate", str(flight), "--config", case.config, "-o", str(sol), *case.nav_args,
+             *q]) not in (0, 2):  # fmt: skip
         raise RuntimeError(f"navigate failed for {case.label}")
     nav_s = time.perf_counter() - t
     argv = ["evaluate", str(sol), "--reference", str(flight), "--json", str(res)]
@@ -297,6 +305,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="extra seeds for the paper-like flights (e.g. 1,2): adds a seed-spread table "
         "(flights and solutions in WORK/seed<N>/)",
     )
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
@@ -308,7 +317,8 @@ def run(args: argparse.Namespace) -> int:
     results = []
     for case in cases:
         print(f"== {case.label}")
-        results.append((case, run_case(case, work, args.seed, args.duration, args.reuse)))
+        results.append((case, run_case(case, work, args.seed, args.duration, args.reuse,
+                                       args.quiet)))  # fmt: skip
     extra = [int(v) for v in str(args.seeds).split(",") if v.strip()]
     by_seed = {args.seed: results}
     for seed in extra:
@@ -316,7 +326,8 @@ def run(args: argparse.Namespace) -> int:
         by_seed[seed] = []
         for case in paper:
             print(f"== {case.label} (seed {seed})")
-            res = run_case(case, work / f"seed{seed}", seed, args.duration, args.reuse)
+            res = run_case(case, work / f"seed{seed}", seed, args.duration, args.reuse,
+                           args.quiet)  # fmt: skip
             by_seed[seed].append((case, res))
     command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
     command += f" --seeds {','.join(map(str, extra))}" if extra else ""

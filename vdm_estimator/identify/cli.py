@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from shared.progress import add_quiet_argument, command_progress
 from vdm_estimator.identify.api import identify, load_identification_config
 from vdm_estimator.identify.preprocess import NAV_SOURCE_TEXT, NAV_SOURCES, IdentificationError
 
@@ -62,6 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="identified sigma written >= this fraction of |value| (room for the filter to "
         "adapt; 0.2); a kept prior is written as it is",
     )  # fmt: skip
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
@@ -79,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         cfg = load_identification_config(args.platform)
-        fi = load_flight(args.flight, args.nav_source, cfg)
+        fi = load_flight(args.flight, args.nav_source, cfg, command_progress(args.quiet))
         print(nav_source_line(fi.nav_source, fi.has_reference), flush=True)
         res = identify(
             fi, cfg, parse_window(args.window), min_duration_s=args.min_duration,

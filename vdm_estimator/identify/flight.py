@@ -15,6 +15,7 @@ import numpy as np
 
 from shared import keys
 from shared.flightlog import read_flight
+from shared.progress import ProgressFactory
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.identify.ins import giinav_track
 from vdm_estimator.identify.preprocess import NAV_SOURCES, FlightInputs, IdentificationError
@@ -25,13 +26,17 @@ def _sec(t_ns: np.ndarray, t0_ns: int) -> np.ndarray:
 
 
 def load_flight(
-    path: str | Path, nav_source: str = "giinav", cfg: PlatformConfig | None = None
+    path: str | Path,
+    nav_source: str = "giinav",
+    cfg: PlatformConfig | None = None,
+    progress: ProgressFactory | None = None,
 ) -> FlightInputs:
     """Read the streams identification needs; clear error naming the file and what is missing.
 
     ``nav_source``: ``giinav`` (run the conventional INS/GNSS filter over the log; needs
     ``cfg`` for the lever arms; the IMU biases it estimates are removed from the IMU data), or
-    ``reference`` (the log's reference trajectory, simulator logs)."""
+    ``reference`` (the log's reference trajectory, simulator logs). ``progress``: the progress
+    report of the GiiNav pass."""
     if nav_source not in NAV_SOURCES:
         raise IdentificationError(
             f"{path}: unknown navigation source {nav_source!r} (one of {', '.join(NAV_SOURCES)})"
@@ -66,7 +71,7 @@ def load_flight(
     if nav_source == "giinav":
         if cfg is None:
             raise IdentificationError(f"{path}: the GiiNav source needs the platform config")
-        tr = giinav_track(log, cfg)
+        tr = giinav_track(log, cfg, progress=progress)
         if tr.t_ns.size < 2:
             raise IdentificationError(f"{path}: GiiNav did not align (no usable INS/GNSS solution)")
         nav_t, v_n, q, source = _sec(tr.t_ns, t0), tr.v_n, tr.q_nb, "giinav"

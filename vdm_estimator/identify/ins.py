@@ -15,6 +15,7 @@ import numpy.typing as npt
 from shared import keys
 from shared.flightlog import FlightLog
 from shared.messages import GnssPos, GnssVel, ImuSample
+from shared.progress import ProgressFactory, silent
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.sensor_sigma import GnssSigmas
 
@@ -32,9 +33,12 @@ class InsTrack:
     bias_w: Arr
 
 
-def giinav_track(log: FlightLog, cfg: PlatformConfig, every: int = 2) -> InsTrack:
+def giinav_track(
+    log: FlightLog, cfg: PlatformConfig, every: int = 2, progress: ProgressFactory | None = None
+) -> InsTrack:
     """Run GiiNav over the log (IMU, GNSS position and velocity; GNSS sigmas by the rule of
-    :mod:`vdm_estimator.sensor_sigma`) and record its solution."""
+    :mod:`vdm_estimator.sensor_sigma`) and record its solution; ``progress`` makes the
+    progress report of the pass."""
     from vdm_estimator.giinav.config import GiiNavConfig
     from vdm_estimator.giinav.navigator import GiiNav
 
@@ -44,20 +48,24 @@ def giinav_track(log: FlightLog, cfg: PlatformConfig, every: int = 2) -> InsTrac
     rows: list[tuple[int, Arr, Arr, Arr, Arr]] = []
     n = 0
     last = -1
-    for _, _, msg in log.messages([keys.IMU, keys.GNSS_POS, keys.GNSS_VEL]):
-        if isinstance(msg, ImuSample):
-            if msg.t_ns <= last:
-                continue
-            last = msg.t_ns
-            gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
-            n += 1
-            if gii.aligned and n % every == 0:
-                s = gii.solution()
-                rows.append((msg.t_ns, s.v_n, s.q_nb, s.bias_f, s.bias_w))
-        elif isinstance(msg, GnssPos):
-            gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), sig.position(msg.sigma_ned))
-        elif isinstance(msg, GnssVel):
-            gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), sig.velocity(msg.sigma_n))
+    with (progress or silent)("identify: GiiNav", log.info.duration_s) as bar:
+        at = bar.callback(log.info.t0_ns)
+        for _, _, msg in log.messages([keys.IMU, keys.GNSS_POS, keys.GNSS_VEL]):
+            if at is not None:
+                at(msg.t_ns)
+            if isinstance(msg, ImuSample):
+                if msg.t_ns <= last:
+                    continue
+                last = msg.t_ns
+                gii.process_imu(msg.t_ns, np.array(msg.f_b), np.array(msg.omega_b))
+                n += 1
+                if gii.aligned and n % every == 0:
+                    s = gii.solution()
+                    rows.append((msg.t_ns, s.v_n, s.q_nb, s.bias_f, s.bias_w))
+            elif isinstance(msg, GnssPos):
+                gii.process_gnss_pos(msg.t_ns, np.array(msg.lla), sig.position(msg.sigma_ned))
+            elif isinstance(msg, GnssVel):
+                gii.process_gnss_vel(msg.t_ns, np.array(msg.v_n), sig.velocity(msg.sigma_n))
     if len(rows) < 2:
         return InsTrack(np.zeros(0, np.int64), *(np.zeros((0, k)) for k in (3, 4, 3, 3)))
     t, v, q, bf, bw = zip(*rows, strict=True)

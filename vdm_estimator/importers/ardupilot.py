@@ -14,6 +14,7 @@ from typing import Any
 
 from shared import keys
 from shared.flightlog import FlightInfo
+from shared.progress import ProgressFactory, add_quiet_argument, command_progress
 from vdm_estimator.importers import ardupilot_map as am
 from vdm_estimator.importers.ardupilot_read import read_ardupilot
 from vdm_estimator.importers.csv_tables import DataImportError
@@ -67,6 +68,7 @@ def import_ardupilot(
     overrides: tuple[MapSpec, ...] = (),
     outages: tuple[tuple[float, float], ...] = (),
     ekf: bool = True,
+    progress: ProgressFactory | None = None,
 ) -> tuple[FlightInfo, ImportSummary]:
     """Convert an ArduPilot log to a flight log at ``out``; raises :class:`DataImportError`."""
     p = Path(path)
@@ -78,7 +80,8 @@ def import_ardupilot(
         if isinstance(exc, DataImportError):
             raise
         raise DataImportError(f"{p}: {exc}") from exc
-    info = write_imported(out, "imported-ardupilot", platform, items, outages, p)
+    info = write_imported(out, "imported-ardupilot", platform, items, outages, p,
+                          progress)  # fmt: skip
     return info, summary
 
 
@@ -94,6 +97,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--no-ekf", action="store_true", help="leave out the XKF1 comparison track")
     p.add_argument("--outage", action="append", type=parse_outage, default=[],
                    metavar="START:DUR", help="GNSS outage to store (repeatable)")  # fmt: skip
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
@@ -102,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         info, summary = import_ardupilot(
             args.file, args.output, args.platform, tuple(args.map), tuple(args.outage),
-            not args.no_ekf,
+            not args.no_ekf, command_progress(args.quiet),
         )  # fmt: skip
     except DataImportError as exc:
         return fail(exc)

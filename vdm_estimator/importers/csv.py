@@ -19,6 +19,13 @@ import numpy as np
 from shared import keys
 from shared import messages as m
 from shared.flightlog import FlightInfo, FlightLogWriter
+from shared.progress import (
+    ProgressFactory,
+    ProgressFn,
+    add_quiet_argument,
+    command_progress,
+    silent,
+)
 from vdm_estimator.importers.csv_tables import Col, DataImportError, read_table
 from vdm_estimator.importers.output import PLATFORM_HELP, fail, part_file, platform_commands
 from vdm_estimator.outages import parse_outage
@@ -76,7 +83,9 @@ def _rows(tab: dict[str, np.ndarray], names: list[str]) -> list[tuple[float, ...
     return [tuple(r) for r in np.column_stack([tab[n] for n in names]).tolist()]
 
 
-def _imu(w: FlightLogWriter, tab: dict[str, np.ndarray]) -> tuple[int, int]:
+def _imu(
+    w: FlightLogWriter, tab: dict[str, np.ndarray], progress: ProgressFn | None
+) -> tuple[int, int]:
     t = tab["t_s"]
     dt = np.diff(t, prepend=t[0] - (t[1] - t[0] if len(t) > 1 else 0.01))
     f = _rows(tab, ["acc_x", "acc_y", "acc_z"])
@@ -84,6 +93,8 @@ def _imu(w: FlightLogWriter, tab: dict[str, np.ndarray]) -> tuple[int, int]:
     tn = _ns(t)
     for i, ti in enumerate(tn):
         w.write(keys.IMU, m.ImuSample(ti, "csv", f[i], g[i], float(dt[i])))  # type: ignore[arg-type]
+        if progress is not None:
+            progress(ti)
     return tn[0], tn[-1]
 
 
@@ -156,8 +167,10 @@ def import_csv(
     out: str | Path,
     platform: str = "tp2",
     outages: tuple[tuple[float, float], ...] = (),
+    progress: ProgressFactory | None = None,
 ) -> FlightInfo:
     """Convert a CSV folder to a flight log at ``out``; returns the flight info written.
+    ``progress`` makes the progress report (over the IMU samples, the bulk of the log).
 
     Raises :class:`DataImportError` (file, column, row) on bad input."""
     d = Path(folder)
@@ -173,8 +186,9 @@ def import_csv(
     info = FlightInfo(
         "imported-csv", platform, t0, (t1 - t0) * 1e-9, outages, extra={"source": str(d.resolve())}
     )
-    with part_file(out) as tmp, FlightLogWriter(tmp, info) as w:
-        _imu(w, imu)
+    with (progress or silent)(f"import {Path(out).name}", info.duration_s) as bar, \
+            part_file(out) as tmp, FlightLogWriter(tmp, info) as w:  # fmt: skip
+        _imu(w, imu, bar.callback(t0))
         _gnss(w, gnss, d / "gnss.csv")
         _commands(w, d / "commands.csv", names)
         for name, spec in OPTIONAL.items():
@@ -199,13 +213,15 @@ def add_parser(subparsers: Any) -> None:
         metavar="START:DUR",
         help="GNSS outage to store with the flight (repeatable)",
     )
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the CSV import; prints the error and returns 1 on bad input."""
     try:
-        info = import_csv(args.dir, args.output, args.platform, tuple(args.outage))
+        info = import_csv(args.dir, args.output, args.platform, tuple(args.outage),
+                          command_progress(args.quiet))  # fmt: skip
     except DataImportError as exc:
         return fail(exc)
     print(f"wrote {args.output}: {info.duration_s:.1f} s of flight ({info.platform})")

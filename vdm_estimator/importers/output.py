@@ -12,13 +12,14 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
 from shared import keys
 from shared.flightlog import FlightInfo, FlightLogWriter
 from shared.messages import Message
+from shared.progress import ProgressFactory, silent
 from vdm_estimator.config import ConfigError, load_platform_config
 from vdm_estimator.config_model import check_model
 from vdm_estimator.importers.csv_tables import DataImportError
@@ -52,11 +53,22 @@ def part_file(out: str | Path) -> Iterator[Path]:
         raise
 
 
-def write_log(out: str | Path, info: FlightInfo, items: Iterable[tuple[str, Message, int]]) -> None:
-    """Write ``(suffix, message, log_time_ns)`` items as a flight log at ``out`` (atomically)."""
-    with part_file(out) as tmp, FlightLogWriter(tmp, info) as w:
-        for suffix, msg, t in items:
+def write_log(
+    out: str | Path,
+    info: FlightInfo,
+    items: Sequence[tuple[str, Message, int]],
+    progress: ProgressFactory | None = None,
+) -> None:
+    """Write ``(suffix, message, log_time_ns)`` items as a flight log at ``out`` (atomically);
+    ``progress`` makes the progress report (the items come stream by stream, so the flight
+    time done is the flight's duration times the fraction of the items written)."""
+    n = max(len(items), 1)
+    with (progress or silent)(f"import {Path(out).name}", info.duration_s) as bar, \
+            part_file(out) as tmp, FlightLogWriter(tmp, info) as w:  # fmt: skip
+        for i, (suffix, msg, t) in enumerate(items):
             w.write(suffix, msg, log_time_ns=t)
+            if bar.enabled:
+                bar.update(info.duration_s * (i + 1) / n)
 
 
 def write_imported(
@@ -66,13 +78,14 @@ def write_imported(
     items: list[tuple[str, Message, int]],
     outages: tuple[tuple[float, float], ...],
     source: Path,
+    progress: ProgressFactory | None = None,
 ) -> FlightInfo:
     """The flight info of an imported log (t0 and duration from its IMU samples), written with
     ``items`` to ``out`` (:func:`write_log`); the caller checks there are IMU samples."""
     imu_t = [t for sfx, _, t in items if sfx == keys.IMU]
     info = FlightInfo(scenario, platform, min(imu_t), (max(imu_t) - min(imu_t)) * 1e-9, outages,
                       extra={"source": str(source.resolve())})  # fmt: skip
-    write_log(out, info, items)
+    write_log(out, info, items, progress)
     return info
 
 

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from shared.flightlog import FlightInfo
+from shared.progress import ProgressFactory, add_quiet_argument, command_progress
 from vdm_estimator.importers.csv_tables import DataImportError
 from vdm_estimator.importers.output import PLATFORM_HELP, fail, platform_commands, write_imported
 from vdm_estimator.importers.summary import ImportSummary
@@ -67,6 +68,7 @@ def import_ulog(
     platform: str = "tp2",
     overrides: tuple[MapSpec, ...] = (),
     outages: tuple[tuple[float, float], ...] = (),
+    progress: ProgressFactory | None = None,
 ) -> tuple[FlightInfo, ImportSummary]:
     """Convert a ULog to a flight log at ``out``; raises :class:`DataImportError` on bad input."""
     p = Path(path)
@@ -79,7 +81,8 @@ def import_ulog(
         raise DataImportError(f"{p}: {exc}") from exc
     if not any(s == "sensor/imu" for s, _, _ in items):
         raise DataImportError(f"{p}: sensor_combined has no samples")
-    info = write_imported(out, "imported-ulog", platform, items, outages, p)
+    info = write_imported(out, "imported-ulog", platform, items, outages, p,
+                          progress)  # fmt: skip
     return info, summary
 
 
@@ -115,6 +118,7 @@ def add_parser(subparsers: Any) -> None:
         metavar="START:DUR",
         help="GNSS outage to store with the flight (repeatable)",
     )
+    add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
@@ -122,8 +126,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the ULog import; prints the error and returns 1 on bad input."""
     try:
         info, summary = import_ulog(
-            args.file, args.output, args.platform, tuple(args.map), tuple(args.outage)
-        )
+            args.file, args.output, args.platform, tuple(args.map), tuple(args.outage),
+            command_progress(args.quiet),
+        )  # fmt: skip
     except DataImportError as exc:
         return fail(exc)
     print(summary.format(info.t0_ns))
