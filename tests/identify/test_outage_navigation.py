@@ -133,10 +133,11 @@ def test_identified_coefficients_navigate_the_outage(
 
 @pytest.mark.xfail(
     strict=True,
-    reason="round-5 regression, measured: seed 0 identified 528 m against 100 %-off 446 m "
-    "(seeds 1, 2: 409 < 550, 560 < 1253; means 499 / 595 / 750 m against round 4's 214 / 204 / "
-    "334 m): the round-5 filter (mean wind in P, consider coefficients, baro) navigates these "
-    "calibration pairs worse; docs/results.md round 5",
+    reason="round-5 regression, measured: seed 0 identified 500 m against 100 %-off 446 m "
+    "(seeds 1, 2: 423 < 550, 573 < 1253; means 499 / 595 / 750 m against round 4's 214 / 204 / "
+    "334 m; undetermined coefficients written at the prior since round 6): the round-5 filter "
+    "(mean wind in P, consider coefficients, baro) navigates these calibration pairs worse; "
+    "docs/results.md round 5",
 )
 def test_identified_beats_100_percent_off_on_every_seed(
     outage_rms: dict[int, dict[str, float]],
