@@ -63,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"error: scenario {args.scenario} has no outage to inject")
             return 1
         start_s, dur_s = outages[0]
+        warm_s = _warm_up(flight, scenario.platform)
+        print(f"compiled or loaded the navigation code in {warm_s:.1f} s (offline, first 40 s)")
         print(f"service graph at {args.speed:g}x, outage {dur_s:.0f} s injected at {start_s:.0f} s")
         res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s, qgc=args.qgc)
         sol = Path(res["solution"])
@@ -114,3 +116,24 @@ def _platform(flight: Path) -> str:
     from vdm_estimator.sim.scenarios import get_scenario
 
     return get_scenario(read_flight(flight).info.scenario).platform
+
+
+def _warm_up(flight: Path, platform: str, seconds: float = 40.0) -> float:
+    """Run GiiNav and the VDM offline over the flight's first ``seconds`` so numba compiles
+    every function they use into its on-disk cache before the graph starts: on a fresh
+    machine that takes one to two minutes, which inside the graph stalled the VDM at its
+    hand-over (built 118 s late, then 165 000 kept samples in one burst) and starved GiiNav
+    (18 352 samples dropped). Returns the seconds it took."""
+    import itertools
+    import time
+
+    from shared.flightlog import read_flight
+    from vdm_estimator.config import load_platform_config
+    from vdm_estimator.navigate import run_navigation
+
+    t = time.perf_counter()
+    log = read_flight(flight)
+    end = log.info.t0_ns + round(seconds * 1e9)
+    first = itertools.takewhile(lambda item: item[2].t_ns < end, log.messages())
+    run_navigation(first, load_platform_config(platform), [])
+    return time.perf_counter() - t

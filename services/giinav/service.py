@@ -35,6 +35,8 @@ SUBSCRIBED: dict[str, type[Message]] = {
     keys.AIRSPEED: Airspeed,
 }
 DEFAULT_PUBLISH_EVERY = 2
+#: the init queryable answers the airborne event's state this long after it [ns flight time]
+EVENT_RECENT_NS = 2_000_000_000
 #: a fresh hand-over state is encoded every this many IMU samples for the init queryable
 FRESH_INIT_EVERY = 50
 
@@ -166,10 +168,11 @@ class GiiNavService(Service):
         return super().status()
 
     def _on_init_query(self, query: zenoh.Query) -> None:
-        # the hand-over state of the airborne event (what the offline runner starts from), or
-        # with ``?fresh=1`` the freshest one (a restarted or health-reset VDM that kept nothing
-        # from the event starts from the present)
-        fresh = query.parameters.get("fresh") == "1"
+        # the hand-over state of the airborne event (what the offline runner starts from) while
+        # the event is recent (a VDM query racing the event's put), else, or with ``?fresh=1``,
+        # the freshest one (a restarted or health-reset VDM starts from the present)
+        recent = self.gii._t_ns - int(self.metrics.get("init_t_ns", 0.0)) < EVENT_RECENT_NS
+        fresh = query.parameters.get("fresh") == "1" or not recent
         data = (self.fresh_init_bytes if fresh else None) or self.init_bytes
         if data is not None:
             query.reply(self.key(INIT_SUFFIX), data)

@@ -173,7 +173,7 @@ class VdmService(Service):
                          " asking GiiNav for a fresher one", self.init.t_ns, first)  # fmt: skip
                 self.count("stale_init")
                 self.init = None
-                self._want_fresh = True
+                self._want_fresh, self._next_query = True, 0.0  # ask for the freshest at once
             return  # the offline runner also waits for the first command
         t = time.perf_counter()
         nav = initial_state(self.init)
