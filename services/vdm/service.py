@@ -166,11 +166,14 @@ class VdmService(Service):
         ho = split_at_handover(list(self.pending), self.init.t_ns)
         if ho.u0 is None:
             first = self.pending[0][1].t_ns if self.pending else None
-            if first is not None and self.init.t_ns < first:
-                # a (re)started VDM got a hand-over state older than everything it has kept
-                # (GiiNav lags, or its last fresh state is from before this start): ask again
-                log.info("VDM initial state (t_ns=%d) older than the first kept sample (t_ns=%d):"
-                         " asking GiiNav for a fresher one", self.init.t_ns, first)  # fmt: skip
+            later_cmd = any(isinstance(m, ControlCommand) for _, m in self.pending)
+            if first is not None and (self.init.t_ns < first or later_cmd):
+                # a (re)started VDM got a hand-over state older than everything it has kept, or
+                # than every command it has (GiiNav lags, or its last fresh state is from before
+                # this start; no command stamped before it will come): ask again
+                log.info("VDM initial state (t_ns=%d) older than the first kept sample (t_ns=%d)"
+                         " or command: asking GiiNav for a fresher one", self.init.t_ns,
+                         first)  # fmt: skip
                 self.count("stale_init")
                 self.init = None
                 self._want_fresh, self._next_query = True, 0.0  # ask for the freshest at once
