@@ -103,7 +103,9 @@ def _layout_bench(rm: ResourceManager, fl: SyntheticFlight, n: int) -> dict[str,
     return res
 
 
-def _replay(rm: ResourceManager, fl: SyntheticFlight, t_end_ns: int) -> None:
+def replay(rm: ResourceManager, fl: SyntheticFlight, t_end_ns: int) -> None:
+    """Push the synthetic flight's commands, IMU and GNSS after the filter's start and up to
+    ``t_end_ns`` into ``rm``, stepping it at each stamp."""
     names = {keys.IMU: "imu", keys.GNSS_POS: "gnss_pos", keys.GNSS_VEL: "gnss_vel"}
     for s, t, m in fl.messages:
         if t > t_end_ns:
@@ -131,7 +133,7 @@ def bench(
     out: dict[str, Any] = {"platform": cfg.name}
     init = TruthInit(full, fl, 0)
     rm = build_vdm(cfg, init, fl.u[0], reduce_after_s=-1.0)
-    _replay(rm, fl, int(fl.t_ns[0]) + 2 * 10**9)
+    replay(rm, fl, int(fl.t_ns[0]) + 2 * 10**9)
     out["full"] = _layout_bench(rm, fl, n)
     rm.switch_now(make_reducer(full))
     out["reduced"] = _layout_bench(rm, fl, n)
@@ -139,7 +141,7 @@ def bench(
     for _ in range(n_switch):  # switch with a full saved-state buffer (retention)
         rm = build_vdm(cfg, init, fl.u[0], reduce_after_s=-1.0)
         factory = make_reducer(full)
-        _replay(rm, fl, int(fl.t_ns[0]) + round((cfg.filter.retention_s + 0.5) * 1e9))
+        replay(rm, fl, int(fl.t_ns[0]) + round((cfg.filter.retention_s + 0.5) * 1e9))
         rm.switch_now(factory)
         sw.append(rm.switch_log[-1][1])
     out["switch_ms"] = _stats(sw)

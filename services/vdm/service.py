@@ -166,8 +166,10 @@ class VdmService(Service):
         ho = split_at_handover(list(self.pending), self.init.t_ns)
         if ho.u0 is None:
             first = self.pending[0][1].t_ns if self.pending else None
-            later_cmd = any(isinstance(m, ControlCommand) for _, m in self.pending)
-            if first is not None and (self.init.t_ns < first or later_cmd):
+            if first is not None and (
+                self.init.t_ns < first
+                or any(isinstance(m, ControlCommand) for _, m in self.pending)
+            ):
                 # a (re)started VDM got a hand-over state older than everything it has kept, or
                 # than every command it has (GiiNav lags, or its last fresh state is from before
                 # this start; no command stamped before it will come): ask again

@@ -6,16 +6,13 @@ import numpy as np
 
 from services.giinav.service import nav_solution as giinav_solution
 from services.vdm.output import nav_solution as vdm_solution
-from shared import keys
 from shared.messages import NavSolution, decode, encode
-from vdm_estimator.bench import TruthInit
+from vdm_estimator.bench import TruthInit, replay
 from vdm_estimator.config import load_platform_config
 from vdm_estimator.core.synthetic import simulate
 from vdm_estimator.core.vdm import build_vdm
 from vdm_estimator.giinav.navigator import GiiNavSolution
 from vdm_estimator.platforms import load_platform
-
-NAMES = {keys.IMU: "imu", keys.GNSS_POS: "gnss_pos", keys.GNSS_VEL: "gnss_vel"}
 
 
 def test_vdm_solution_carries_the_estimated_body_rate() -> None:
@@ -24,15 +21,7 @@ def test_vdm_solution_carries_the_estimated_body_rate() -> None:
     fl = simulate(pl, 12.0, seed=1, settle_s=2.0)
     init = TruthInit(pl, fl, 0)
     rm = build_vdm(cfg, init, fl.u[0], reduce_after_s=-1.0)
-    for s, t, m in fl.messages:
-        if t <= init.t_ns:
-            continue
-        if s == keys.CC:
-            rm.push_command(t, np.array(m.u))  # type: ignore[attr-defined]
-        elif s in NAMES:
-            z, R = rm.streams[NAMES[s]].sensor.measurement(m)
-            rm.push_measurement(NAMES[s], t, z, R)
-        rm.step(t)
+    replay(rm, fl, int(fl.t_ns[-1]))
     sol = vdm_solution(rm.ekf, rm.t_ns, "vdm")
     k = int(np.argmin(np.abs(fl.t_ns - rm.t_ns)))
     truth = fl.x[k, pl.layout.sx("omega")]
