@@ -60,6 +60,7 @@ GPS_MINUS_UTC_S = 18  # leap seconds since 1980 (valid since 2017)
 STATUS_PERIOD_S = 1.0
 INBOX_SIZE = 100_000
 MAX_BATCH = 200  # items between two flushes at most (see Service.spin)
+GAP = ""  # inbox key of the marker put after dropped samples (no Zenoh key is empty)
 _LOG_FIRST_REJECTS = 5
 _LOG_EVERY_REJECT = 1000
 #: largest payload a service decodes [bytes] (the largest message, a VdmInit, is ~2 KB)
@@ -129,6 +130,7 @@ class Service:
         if size < 1:
             raise ValueError(f"{self.name}: inbox_size must be >= 1, got {size}")
         self._inbox: queue.Queue[tuple[str, bytes]] = queue.Queue(size)
+        self._gap = False  # a sample was dropped and no gap marker is queued yet
         self._subs: list[Any] = []
         self._pubs: dict[str, zenoh.Publisher] = {}
         self._status_key = keys.status_key(self.name, self.vehicle)
@@ -181,19 +183,31 @@ class Service:
         A sample that finds the inbox full is dropped and counted. (Blocking the callback
         instead, for end-to-end flow control, deadlocks: measured here, a session whose
         delivery thread waits also blocks its own puts through the router.)"""
-        inbox = self._inbox
         counters = self.counters
+        enqueue = self._enqueue
 
         def on_sample(sample: zenoh.Sample) -> None:
             if len(sample.payload) > MAX_PAYLOAD_BYTES:
                 counters[OVERSIZE] += 1  # not copied; folded into ``rejected`` by status()
                 return
-            try:
-                inbox.put_nowait((str(sample.key_expr), sample.payload.to_bytes()))
-            except queue.Full:
-                counters["dropped"] += 1
+            enqueue(str(sample.key_expr), sample.payload.to_bytes())
 
         self._subs.append(self.session.declare_subscriber(self.key(suffix), on_sample))
+
+    def _enqueue(self, key: str, payload: bytes) -> None:
+        """Subscriber callbacks: put one sample into the inbox, or count it ``dropped``.
+
+        After a drop, the next sample that fits is preceded by a gap marker (:data:`GAP`): the
+        main thread then re-learns its flight clock from that sample (``StampGuard.resync``),
+        so the stamps after the lost ones are not mistaken for far-future ones."""
+        try:
+            if self._gap:
+                self._inbox.put_nowait((GAP, b""))
+                self._gap = False
+            self._inbox.put_nowait((key, payload))
+        except queue.Full:
+            self.counters["dropped"] += 1
+            self._gap = True
 
     def subscribe_ordered(self, prefix: str, suffixes: Iterable[str]) -> None:
         """Subscribe to several keys under ``prefix`` through ONE subscriber on
@@ -206,8 +220,8 @@ class Service:
         bad = [s for s in want if not s.startswith(prefix + "/")]
         if bad:
             raise ValueError(f"{self.name}: {bad} are not under {prefix!r}")
-        inbox = self._inbox
         counters = self.counters
+        enqueue = self._enqueue
         cut = len(self.key(""))
 
         def on_sample(sample: zenoh.Sample) -> None:
@@ -217,10 +231,7 @@ class Service:
             if len(sample.payload) > MAX_PAYLOAD_BYTES:
                 counters[OVERSIZE] += 1
                 return
-            try:
-                inbox.put_nowait((key, sample.payload.to_bytes()))
-            except queue.Full:
-                counters["dropped"] += 1
+            enqueue(key, sample.payload.to_bytes())
 
         self._subs.append(self.session.declare_subscriber(self.key(prefix + "/**"), on_sample))
 
@@ -301,6 +312,9 @@ class Service:
                 )
             except queue.Empty:
                 break
+            if key == GAP:
+                self.stamps.resync()  # samples were lost just before the next one
+                continue
             self.counters["received"] += 1
             t0 = time.perf_counter()
             handler(key, payload)
@@ -353,6 +367,7 @@ class Service:
         # oversize payloads are counted by the subscriber callbacks too (never copied)
         counters["rejected"] += counters[OVERSIZE]
         counters["clock_jumps"] = self.stamps.jumps
+        counters["clock_resyncs"] = self.stamps.resyncs
         return Status(t_ns=gps_now_ns(), source=self.name, counters=counters, metrics=metrics)
 
     def publish_status(self) -> None:

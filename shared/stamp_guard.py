@@ -10,6 +10,10 @@ A real jump (an ingest restarted after a long gap, a replay started further on) 
 once ``confirm`` consecutive far-ahead samples agree with each other (each within ``max_ahead_s``
 of the previous one); the first ``confirm - 1`` of them are rejected. Counted as ``clock_jumps``.
 
+After samples were lost (a service's inbox overflowed) the flight clock cannot judge the next
+stamp: :meth:`StampGuard.resync` makes the next stamp be taken as the first one (counted
+``clock_resyncs``; the host-clock check, when on, still applies).
+
 Live mode (``host_ahead_s`` set): a stamp more than that beyond the host clock (as GPS time) is
 also ``future``; this holds for the first sample too, which the flight clock cannot judge.
 """
@@ -41,8 +45,16 @@ class StampGuard:
         self._now = now_ns
         self.clock_ns: int | None = None
         self.jumps = 0
+        self.resyncs = 0
         self._run_last: int | None = None
         self._run_n = 0
+
+    def resync(self) -> None:
+        """Samples were lost: take the next stamp as the flight clock (see the module doc)."""
+        if self.clock_ns is not None:
+            self.resyncs += 1
+        self.clock_ns = None
+        self._run_last, self._run_n = None, 0
 
     def check(self, t_ns: int) -> str | None:
         """Accept ``t_ns`` (None, the clock advances) or give the reason it is rejected."""

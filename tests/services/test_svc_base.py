@@ -165,3 +165,45 @@ def test_full_inbox_drops_and_counts(
             config.stop.set()
             t.join(5)
     assert svc.counters["dropped"] > 0 and len(handled) + svc.counters["dropped"] == n
+
+
+def test_stamps_after_dropped_samples_are_not_future(
+    session: zenoh.Session, client_settings: ZenohSettings
+) -> None:
+    """Samples 0.1 s apart into an inbox of 10 behind a 1-ms consumer: runs of more than 2 s of
+    flight are dropped. The first sample after each loss re-learns the flight clock (a gap
+    marker, ``clock_resyncs``) instead of being rejected as far-future."""
+    config = ServiceConfig(
+        name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
+    )
+    n = 3000
+    svc_session = zenoh.open(client_settings.to_config())
+    with svc_session, Service(svc_session, config) as svc:
+        svc.subscribe(keys.GNSS_POS)
+        stamps: list[int] = []
+
+        def handle(key: str, payload: bytes) -> None:
+            time.sleep(0.001)
+            msg = svc.decode(payload, key)
+            if msg is not None:
+                stamps.append(msg.t_ns)
+
+        t = threading.Thread(target=svc.run_forever, args=(handle,))
+        t.start()
+        try:
+            pub = session.declare_publisher(
+                keys.key(keys.GNSS_POS), congestion_control=zenoh.CongestionControl.BLOCK
+            )
+            assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
+            for i in range(n):
+                msg = GnssPos(t_ns=(1 + i) * 100_000_000, source="t", lla=(0.1, 0.2, 3.0),
+                              sigma_ned=(1, 1, 1))  # fmt: skip
+                pub.put(encode(msg))
+            wait_for(lambda: svc.counters["received"] + svc.counters["dropped"] >= n, 20)
+        finally:
+            config.stop.set()
+            t.join(5)
+    gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
+    assert max(gaps) > 2_000_000_000  # more than max_ahead_s of flight was lost at once
+    assert svc.counters["future"] == 0 and svc.stamps.resyncs > 0
+    assert svc.status().counters["clock_resyncs"] == svc.stamps.resyncs

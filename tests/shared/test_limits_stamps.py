@@ -79,3 +79,11 @@ def test_encode_refuses_non_finite() -> None:
     inf = GnssPos(1, "t", (0.8, 0.1, math.inf), (1.0, 1.0, 1.0))
     with pytest.raises(MessageError, match="lla"):
         fast_encode(inf)
+
+
+def test_resync_takes_the_next_stamp_as_the_clock() -> None:
+    g = StampGuard(max_ahead_s=2.0, confirm=10)
+    assert g.check(0) is None
+    g.resync()  # samples were lost (an inbox overflowed)
+    assert g.check(30 * S) is None and g.clock_ns == 30 * S and g.resyncs == 1
+    assert g.check(90 * S) is not None  # the guard holds again from the new clock
