@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", type=Path, default=None, help="also write the numbers here")
     p.add_argument("--nice", type=int, default=0, help="niceness of the onboard chain (up --nice)")
     a = p.parse_args(argv)
-    if a.nice:
+    if a.nice and a.what == "latency":
         os.setpriority(os.PRIO_PROCESS, 0, a.nice)  # the collector measures at the same priority
     extra = {} if a.gnss_wait is None else {"vdm": ["--gnss-wait", str(a.gnss_wait)]}
     speeds = [float(s) for s in a.speeds.split(",")] if a.what == "speed" else [a.speed]

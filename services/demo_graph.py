@@ -143,6 +143,7 @@ def run_graph_demo(
     giinav_every: int = 2,
     dead_reckoning: bool = True,
     qgc: str | None = None,
+    nice: int = 0,
 ) -> dict[str, Any]:
     """Run the graph on ``flight`` at ``speed`` x real time, inject an outage of ``outage_s``
     flight seconds at ``outage_at_s`` after the flight's start, collect the solutions.
@@ -153,7 +154,7 @@ def run_graph_demo(
 
     info = read_flight(flight).info
     o = GraphOptions(Path(flight), Path(out_dir), speed, port, cc=cc, giinav_every=giinav_every,
-                     extra=qgc_extra(qgc))  # fmt: skip
+                     extra=qgc_extra(qgc), nice=nice)  # fmt: skip
     stop = threading.Event()
     with Graph(o) as g:
         assert g.session is None

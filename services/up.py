@@ -51,6 +51,7 @@ ESTIMATORS = ("giinav", "vdm")
 #: the onboard chain a sample crosses on its way to a solution (``GraphOptions.nice``; the
 #: systemd units give the same processes ``Nice=-10``)
 PRIORITY = ("router", "ingest", "time_sync", "giinav", "vdm")
+DEPLOYED_NICE = -10  # the units' Nice= of the PRIORITY chain
 #: services whose inbox ``wait_replay`` waits to be drained
 DRAINED = ("giinav", "vdm", "gcs_bridge")  # (the recorder counts status samples: never idle)
 
@@ -140,6 +141,18 @@ class GraphOptions:
     def record(self) -> Path:
         """The recorder's flight log."""
         return self.out_dir / "graph_record.mcap"
+
+
+def deployed_nice() -> int:
+    """The chain's niceness as the systemd units run it (``Nice=-10``) when this process may
+    raise a priority (root or CAP_SYS_NICE), else 0 (it then runs at the default priority)."""
+    cur = os.getpriority(os.PRIO_PROCESS, 0)
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, cur - 1)
+    except PermissionError:
+        return 0
+    os.setpriority(os.PRIO_PROCESS, 0, cur)
+    return DEPLOYED_NICE
 
 
 def free_port() -> int:
@@ -242,11 +255,16 @@ class Graph:
 
     def _spawn(self, name: str, argv: list[str], env: dict[str, str], mode: str = "wb") -> None:
         logf = open(self.o.out_dir / f"{name}.log", mode)  # noqa: SIM115 (kept for the process)
-        nice = self.o.nice if name in PRIORITY else 0
+        # with a niceness given, every child's is set: the chain's to it, the others' to the
+        # default (>= 0), so a parent run at the chain's priority does not lift the recorder
+        # and the GCS bridge with it (they inherited -10 from `bench --nice -10`)
+        base = max(0, os.getpriority(os.PRIO_PROCESS, 0))
+        nice = (self.o.nice if name in PRIORITY else base) if self.o.nice else None
         self._argv[name] = argv
         self.procs[name] = subprocess.Popen(
             argv, cwd=REPO, env=env, stdout=logf, stderr=logf,
-            preexec_fn=(lambda: os.setpriority(os.PRIO_PROCESS, 0, nice)) if nice else None,
+            preexec_fn=(lambda: os.setpriority(os.PRIO_PROCESS, 0, nice)) if nice is not None
+            else None,
         )  # fmt: skip
         logf.close()  # the child has its own descriptor
         self.book.started(name, time.monotonic())

@@ -209,6 +209,10 @@ class Service:
             self.counters["dropped"] += 1
             self._gap = True
 
+    def backlog(self) -> int:
+        """Samples waiting in the inbox (0: the service has caught up)."""
+        return self._inbox.qsize()
+
     def subscribe_ordered(self, prefix: str, suffixes: Iterable[str]) -> None:
         """Subscribe to several keys under ``prefix`` through ONE subscriber on
         ``vdmnav/<vehicle>/<prefix>/**`` whose callback keeps only ``suffixes``.

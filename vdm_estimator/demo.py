@@ -25,7 +25,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration", type=float, default=None, help="shorten the flight (s)")
     p.add_argument(
-        "--speed", type=float, default=8.0, help="replay speed of the graph (x real time)"
+        "--speed",
+        type=float,
+        default=3.0,
+        help="replay speed of the graph (x real time; 3x is lossless on 2 cores, 4x is not)",
     )
     p.add_argument("--offline", action="store_true", help="offline runner instead of the graph")
     p.add_argument(
@@ -65,8 +68,14 @@ def run(args: argparse.Namespace) -> int:
         start_s, dur_s = outages[0]
         warm_s = _warm_up(flight, scenario.platform)
         print(f"compiled or loaded the navigation code in {warm_s:.1f} s (offline, first 40 s)")
-        print(f"service graph at {args.speed:g}x, outage {dur_s:.0f} s injected at {start_s:.0f} s")
-        res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s, qgc=args.qgc)
+        from services.up import deployed_nice
+
+        nice = deployed_nice()
+        prio = f"chain at Nice={nice} as deployed" if nice else "default priority (no CAP_SYS_NICE)"
+        print(f"service graph at {args.speed:g}x ({prio}), outage {dur_s:.0f} s injected at "
+              f"{start_s:.0f} s")  # fmt: skip
+        res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s, qgc=args.qgc,
+                             nice=nice)  # fmt: skip
         sol = Path(res["solution"])
         bad = {k: c for k, c in res["codes"].items() if c != 0}
         if bad:

@@ -21,6 +21,15 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   ``rollback`` sets the GNSS timers' waiting time to 0 (a modified copy of the typed config;
   ``gnss_wait_s`` overrides it): the filter passes epochs at once and the core back-propagates
   each late GNSS sample; ``wait``: only the filter's epochs (up to ``wait_s`` late);
+- predicting ahead is for a service that has caught up: while samples wait in the inbox
+  (a backlog after the hand-over, a CPU shared with other processes) the predicted epochs
+  would be late anyway, so the predictor is skipped (``predict_skipped``) and the filter's
+  own epochs go out on ``nav/vdm``; it resumes when the inbox is empty. Measured on rtf15 at
+  4x on 2 cores shared by 8 processes: the predictor was 40 % of the VDM's work and the VDM
+  fell behind by 100 000 samples;
+- each command and GNSS stream's waiting time follows its measured lateness
+  (:mod:`services.vdm.arrival`): a wait shorter than the time-sync hop made every command late
+  and back-propagated (17 a second at 4x, a quarter of the VDM's time);
 - samples are pushed as they are decoded and the filter is stepped once per burst (when the
   inbox is empty, or every ``MAX_BATCH`` samples): a service that falls behind then pushes the
   late GNSS samples before their epochs run, and does not back-propagate them; a GNSS sample
@@ -41,6 +50,7 @@ from collections import deque
 import numpy as np
 import zenoh
 
+from services.vdm.arrival import ArrivalLatency
 from services.vdm.handover import Item, initial_state, split_at_handover
 from services.vdm.output import (
     DEFAULT_LATENCY,
@@ -69,6 +79,9 @@ log = logging.getLogger(__name__)
 
 NAV_VDM_REPLAY = keys.NAV_VDM_REPLAY
 CLOCK_STREAMS = (keys.IMU, keys.BARO, keys.AIRSPEED, keys.RPM)
+#: streams whose waiting time follows their measured lateness (services.vdm.arrival); not in
+#: ``rollback`` mode, whose GNSS timers never wait by design
+ADAPTIVE_WAIT = ("cc", "gnss_pos", "gnss_vel")
 PENDING_MAX = 200_000  # samples kept before the hand-over (~10 min of a 100 Hz IMU graph)
 INIT_QUERY_PERIOD_S = 1.0
 HOLD_MAX_S = 0.05  # a late GNSS sample waits at most this long [s wall] for the next epoch
@@ -99,6 +112,7 @@ class VdmService(Service):
         self._next_query = 0.0
         self._want_fresh = False  # ask for the hand-over event's state, else the freshest
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
+        self.arrival: dict[str, ArrivalLatency] = {}  # per ADAPTIVE_WAIT stream, once built
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
@@ -191,6 +205,9 @@ class VdmService(Service):
         rm.on_epoch = self._on_epoch
         rm.allow_recovery = self.agreement
         self.rm = rm
+        if self.latency != "rollback":
+            self.arrival = {n: ArrivalLatency(rm.timer(n).wait_ns)
+                            for n in ADAPTIVE_WAIT if n == "cc" or n in rm.streams}  # fmt: skip
         self.pred = Predictor(rm) if self.latency == "predict" else None
         self.pending.clear()
         self.metrics["build_s"] = time.perf_counter() - t
@@ -205,6 +222,7 @@ class VdmService(Service):
         rm = self.rm
         assert rm is not None
         if isinstance(msg, ControlCommand):
+            self._lateness("cc", msg.t_ns)
             u = np.array(msg.u, dtype=np.float64)
             rm.push_command(msg.t_ns, u)
             if self.pred is not None:
@@ -220,6 +238,7 @@ class VdmService(Service):
                 self.reject(MALFORMED, suffix, str(exc))
                 return
             if name in GNSS_STREAMS:
+                self._lateness(name, msg.t_ns)
                 self.held.append((name, msg.t_ns, z, R))
             else:
                 rm.push_measurement(name, msg.t_ns, z, R)
@@ -227,6 +246,16 @@ class VdmService(Service):
                     self.pred.add_measurement(name, msg.t_ns, z, R)
         if suffix in CLOCK_STREAMS:
             self.now_ns = max(self.now_ns, msg.t_ns)
+
+    def _lateness(self, name: str, t_ns: int) -> None:
+        """Track how late ``name`` arrives; adapt its timer's wait (services.vdm.arrival)."""
+        tracker = self.arrival.get(name)
+        if tracker is None or self.rm is None or not self.now_ns:
+            return
+        wait = tracker.add(self.now_ns - t_ns)
+        if wait is not None:
+            self.rm.set_wait(name, wait)
+            self.metrics[f"wait_{name}_ms"] = wait * 1e-6
 
     def flush(self) -> None:
         """After a burst of samples: advance the filter to the flight clock.
@@ -248,9 +277,11 @@ class VdmService(Service):
             self.push_held()
         if self._health_reset(rm):
             return
-        if self.pred is not None:
+        if self.pred is not None and self.backlog() == 0:
             newest = (self.now_ns - rm.t0_ns) // rm.period_ns  # epochs t_j <= now
             self.pred.run(newest, self._on_predicted)
+        elif self.pred is not None:
+            self.count("predict_skipped")  # behind: the filter's own epochs go out
 
     def _health_reset(self, rm: ResourceManager) -> bool:
         """The integrity monitor asks for a reset (``core/health.py``): drop the filter and

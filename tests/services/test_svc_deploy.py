@@ -60,13 +60,13 @@ def test_units_parse_and_declare_restart_and_ordering() -> None:
 def test_realtime_chain_runs_at_raised_priority() -> None:
     """The processes a sample crosses on its way to a solution (``services.up.PRIORITY``, the
     ones ``vdmnav up --nice`` raises) run at ``Nice=-10``; the recorder does not."""
-    from services.up import PRIORITY
+    from services.up import DEPLOYED_NICE, PRIORITY
 
     for unit in SERVICES:
         name = unit.stem.removeprefix("vdmnav-").replace("-", "_")
         nice = parse(unit)["Service"].get("Nice")
-        if name in PRIORITY:
-            assert nice is not None and int(nice) < 0, unit.name
+        if name in PRIORITY:  # (make demo runs the graph at the same niceness when it may)
+            assert nice is not None and int(nice) == DEPLOYED_NICE < 0, unit.name
         else:
             assert nice is None, unit.name
 

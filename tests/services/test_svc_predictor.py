@@ -87,11 +87,7 @@ def test_predicted_epochs_equal_the_managers_without_the_awaited_gnss(
     rm.on_epoch = lambda k, r, replay: mine.__setitem__(k, r.ekf.x.copy())
     rm.step(last + 400_000_000 - 10_000_000)  # past the wait, not past the last IMU epoch + 1
     for j in range(k_mgr + 1, newest + 1):
-        # equal but for the tracked mean wind, which the manager updates each epoch and the
-        # predictor (sharing the platform) must not; measured over these 10 epochs: up to
-        # 4.5e-6 on the state, 1.5e-14 rad on lat/lon
-        assert np.allclose(got[j][2:], mine[j][2:], rtol=0, atol=5e-5), j
-        assert np.allclose(got[j][:2], mine[j][:2], rtol=0, atol=1e-12), j  # lat, lon [rad]
+        assert np.array_equal(got[j], mine[j]), j  # bitwise: same arithmetic on the same data
     # re-seeded after the manager moved: nothing left to predict
     assert pred.run(newest) == 0
 

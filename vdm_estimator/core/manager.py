@@ -201,6 +201,27 @@ class ResourceManager:
         """Health after the latest epoch (None without a monitor)."""
         return None if self.health is None else self.health.status
 
+    def timer(self, name: str) -> SensorTimer:
+        """The timer of a stream (``cc``: the commands)."""
+        if name == COMMANDS:
+            return self._cmd_timer
+        s = self.streams.get(name)
+        if s is None:
+            raise KeyError(
+                f"ResourceManager: unknown stream {name!r}; known: {sorted(self.streams)}"
+            )
+        return s.timer
+
+    def set_wait(self, name: str, wait_ns: int) -> None:
+        """Change how long the filter waits for a due sample of a stream [ns] (>= 0). Waiting
+        changes no result (a sample that comes later is back-propagated exactly), only when the
+        filter's epochs are final and how much is recomputed."""
+        if wait_ns < 0:
+            raise ValueError(
+                f"ResourceManager.set_wait({name!r}): wait must be >= 0, got {wait_ns}"
+            )
+        self.timer(name).wait_ns = int(wait_ns)
+
     def stats(self) -> dict[str, TimerStats]:
         """Counters of every stream (sensors and ``cc``)."""
         out = {name: s.timer.stats for name, s in self.streams.items()}
