@@ -80,13 +80,33 @@ class NavCollector:
         return np.array(out)
 
 
+#: services whose lost samples change the navigation result
+NAVIGATION = ("time_sync", "giinav", "vdm")
+
+
 def drop_line(dropped: dict[str, int]) -> str:
-    """The demo's line on lost samples (inbox overflow counted by each service)."""
+    """The demo's line on lost samples (inbox overflow counted by each service). Losses of the
+    navigation chain (time sync, the estimators) change the table; losses of the recorder or
+    the GCS bridge only leave the traffic log or the rerun recording incomplete."""
     lost = {n: c for n, c in dropped.items() if c != 0}
     if not lost:
         return f"graph: no sample dropped ({', '.join(sorted(dropped))} report 0)"
-    what = ", ".join(f"{n} {c}" if c >= 0 else f"{n} no status" for n, c in sorted(lost.items()))
-    return f"graph: SAMPLES DROPPED ({what}): the table is not the offline result; lower --speed"
+
+    def what(names: dict[str, int]) -> str:
+        return ", ".join(
+            f"{n} {c}" if c >= 0 else f"{n} no status" for n, c in sorted(names.items())
+        )
+
+    nav = {n: c for n, c in lost.items() if n in NAVIGATION}
+    side = {n: c for n, c in lost.items() if n not in NAVIGATION}
+    lines = []
+    if nav:
+        lines.append(f"graph: SAMPLES DROPPED ({what(nav)}): the table is not the offline result;"
+                     " lower --speed")  # fmt: skip
+    if side:
+        lines.append(f"graph: samples dropped by {what(side)} (not navigation: the traffic log /"
+                     " rerun recording are incomplete; the table is unaffected)")  # fmt: skip
+    return "\n".join(lines)
 
 
 def arrays(sols: list[NavSolution], vdm: bool) -> dict[str, np.ndarray]:
@@ -103,6 +123,9 @@ def arrays(sols: list[NavSolution], vdm: bool) -> dict[str, np.ndarray]:
     if vdm:
         out["n_state"] = np.array([s.n_state for s in sols], np.int64)
         out["wind_n"] = np.array([s.wind_n for s in sols]).reshape(-1, 3)
+        # as the offline runner records them: flags, mode = coasting | health resets << 1
+        out["health"] = np.array([s.health for s in sols], np.int64)
+        out["mode"] = np.array([int(s.coasting) | (s.health_resets << 1) for s in sols], np.int64)
     return out
 
 

@@ -27,8 +27,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--speed",
         type=float,
-        default=3.0,
-        help="replay speed of the graph (x real time; 3x is lossless on 2 cores, 4x is not)",
+        default=2.0,
+        help="replay speed of the graph (x real time; on 2 cores: 2x loses nothing, 3x loses "
+        "only recorder/GCS-bridge samples, 4x VDM samples)",
     )
     p.add_argument("--offline", action="store_true", help="offline runner instead of the graph")
     p.add_argument(

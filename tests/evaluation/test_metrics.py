@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from shared import earth
+from vdm_estimator.core.health import FLAGS
 from vdm_estimator.evaluation.floor import wind_floor_trajectory, wind_hold_trajectory
 from vdm_estimator.evaluation.metrics import NS, outage_metrics
 from vdm_estimator.evaluation.plots import write_plots
@@ -168,7 +169,12 @@ def test_solution_file_round_trip_and_plots(tmp_path: Path) -> None:
         wind_sigma=np.full((n, 3), 0.5),
         coef=np.ones((n, 2)),
         coef_sigma=np.full((n, 2), 0.1),
-    )
+        # an IMU-innovation flag for 10 s, coasting in the outage, one health reset at 150 s
+        health=np.where((ref.t_ns >= T0 + 140 * NS) & (ref.t_ns < T0 + 150 * NS),
+                        FLAGS["imu_innovation"], 0),
+        mode=((ref.t_ns >= T0 + 100 * NS) & (ref.t_ns < T0 + 220 * NS)).astype(np.int64)
+        + 2 * (ref.t_ns >= T0 + 150 * NS),
+    )  # fmt: skip
     path = tmp_path / "sol.npz"
     sol.save(path)
     back = load_solution(path)
@@ -182,6 +188,7 @@ def test_solution_file_round_trip_and_plots(tmp_path: Path) -> None:
         "state_timing.png",
         "wind.png",
         "coefficients.png",
+        "health.png",
     } <= names
     assert all(f.stat().st_size > 5000 for f in files)
 

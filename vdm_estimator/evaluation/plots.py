@@ -1,6 +1,7 @@
 """PNG plots of an evaluation (matplotlib, Agg backend): outage trajectories in a local frame
 (as the paper's Fig. 5-6), horizontal error against time (Fig. 6d), state dimension and step
-timing, wind and coefficient estimates with their 1-sigma bounds."""
+timing, wind and coefficient estimates with their 1-sigma bounds, and the VDM's health timeline
+(integrity flags, coasting, outages, health resets, state dimension)."""
 
 from __future__ import annotations
 
@@ -112,6 +113,52 @@ def _state_and_timing(sol: Solution, t0_ns: int, path: Path) -> bool:
     return True
 
 
+def _health(sol: Solution, outages: Sequence[tuple[float, float]], t0_ns: int,
+            path: Path) -> bool:  # fmt: skip
+    """Health timeline of the VDM (as Flight Review's estimator-status panels): one row per
+    integrity flag (``core/health.py``) where it is set, coasting, the GNSS outages, the health
+    resets and the state dimension (47 -> 26 reduction)."""
+    from vdm_estimator.core.health import ADVISORY, FLAGS
+
+    v = sol.methods.get("vdm")
+    if v is None or "health" not in v or "mode" not in v:
+        return False
+    t = (v["t_ns"] - t0_ns) / NS / 60.0
+    flags = np.asarray(v["health"], dtype=np.int64)
+    mode = np.asarray(v["mode"], dtype=np.int64)
+    names = list(FLAGS)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 5.5), sharex=True,
+                                 gridspec_kw={"height_ratios": [3, 1]})  # fmt: skip
+    rows = [*names, "coasting", "GNSS outage"]
+    for i, name in enumerate(names):
+        on = (flags & FLAGS[name]) != 0
+        colour = "tab:orange" if FLAGS[name] & ADVISORY else "tab:red"
+        a1.fill_between(t, i - 0.4, i + 0.4, where=on, step="post", color=colour, lw=0)
+    i_c = len(names)
+    a1.fill_between(t, i_c - 0.4, i_c + 0.4, where=(mode & 1) != 0, step="post",
+                    color="tab:blue", lw=0)  # fmt: skip
+    for start_s, dur_s in outages:
+        a1.fill_between([start_s / 60.0, (start_s + dur_s) / 60.0], i_c + 0.6, i_c + 1.4,
+                        color="tab:gray", lw=0)  # fmt: skip
+    resets = mode >> 1
+    for k in np.nonzero(np.diff(resets) > 0)[0]:
+        a1.axvline(t[k + 1], color="black", lw=0.8, ls="--")
+    a1.set_yticks(range(len(rows)), rows, fontsize=8)
+    a1.set_ylim(-0.6, len(rows) - 0.4)
+    a1.grid(alpha=0.3, axis="x")
+    a1.set_title(f"VDM health (red: a flag that resets, orange: advisory; dashed: health "
+                 f"resets, {int(resets.max(initial=0))} in all)")  # fmt: skip
+    if "n_state" in v:
+        a2.step(t, v["n_state"], where="post", color="tab:purple")
+    a2.set_ylabel("states")
+    a2.set_xlabel("flight time [min]")
+    a2.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def _wind(sol: Solution, ref: Trajectory, t0_ns: int, path: Path) -> bool:
     v = sol.methods.get("vdm")
     if v is None or "wind_n" not in v:
@@ -211,4 +258,6 @@ def write_plots(
             written.append(out_dir / name)
     if _wind(sol, ref, t0_ns, out_dir / "wind.png"):
         written.append(out_dir / "wind.png")
+    if _health(sol, outages, t0_ns, out_dir / "health.png"):
+        written.append(out_dir / "health.png")
     return written
