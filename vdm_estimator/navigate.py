@@ -43,6 +43,8 @@ STREAMS = {
     keys.RPM: "rpm",
 }
 GNSS = (keys.GNSS_POS, keys.GNSS_VEL)
+#: columns of the per-epoch NIS record (``nis`` in the solution; NaN: no update that epoch)
+NIS_STREAMS = tuple(STREAMS.values())
 N_PAD_X, N_PAD_DX = 64, 64
 #: GiiNav's solution is recorded after every n-th IMU sample
 GIINAV_RECORD_EVERY = 10
@@ -76,6 +78,7 @@ class _Recorder:
     """
 
     blocks: list[tuple[Arr, Arr, npt.NDArray[np.int64]]] = field(default_factory=list)
+    nis_blocks: list[Arr] = field(default_factory=list)  # (BLOCK, len(NIS_STREAMS)) per block
     step_t_ns: list[int] = field(default_factory=list)
     step_epochs: list[int] = field(default_factory=list)
     step_wall_s: list[float] = field(default_factory=list)
@@ -94,7 +97,12 @@ class _Recorder:
             self.blocks.append((np.full((_BLOCK, N_PAD_X), np.nan),
                                 np.full((_BLOCK, N_PAD_DX), np.nan),
                                 np.zeros((_BLOCK, 4), np.int64)))  # fmt: skip
+            self.nis_blocks.append(np.full((_BLOCK, len(NIS_STREAMS)), np.nan))
         bx, bp, bt = self.blocks[b]
+        bn = self.nis_blocks[b]
+        for c, name in enumerate(NIS_STREAMS):
+            st = rm.streams.get(name)
+            bn[i, c] = np.nan if st is None else st.nis
         n, m = x.shape[0], P.shape[0]
         bx[i, :n] = x
         bp[i, :m] = P.diagonal()
@@ -117,6 +125,14 @@ class _Recorder:
         x = np.concatenate([bx for bx, _, _ in self.blocks])[ks]
         pd = np.concatenate([bp for _, bp, _ in self.blocks])[ks]
         return x, pd, tn[ks].copy()
+
+    def nis(self) -> Arr:
+        """NIS of each recorded epoch's last update per stream of ``NIS_STREAMS`` (K, S); NaN
+        where the stream had no update in that epoch."""
+        if not self.blocks:
+            return np.zeros((0, len(NIS_STREAMS)))
+        tn = np.concatenate([bt for _, _, bt in self.blocks])
+        return np.concatenate(self.nis_blocks)[np.nonzero(tn[:, 1])[0]]
 
 
 def run_navigation(
@@ -224,6 +240,7 @@ def _solution(
         "n_state": n_state,
         "health": cols[:, 2].copy(),
         "mode": cols[:, 3].copy(),
+        "nis": rec.nis(),
         "lla": x[:, 0:3],
         "v_n": x[:, 3:6],
         "q_nb": x[:, 6:10],
@@ -238,6 +255,8 @@ def _solution(
         "giinav_sigma_pos": np.array([r[4] for r in g]).reshape(-1, 3),
     }
     if rm is not None:
+        # the NIS threshold of each stream's innovation test (chi-square quantile of its gate)
+        out["nis_gates"] = {n: float(s.sensor.gate) for n, s in rm.streams.items()}
         st = _merged_stats([*retired, rm])
         out["stats_names"] = np.array(list(st))
         out["stats"] = np.array(

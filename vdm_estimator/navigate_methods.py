@@ -26,7 +26,7 @@ from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.health import FLAGS, RESET_FLAGS, flag_names
 from vdm_estimator.giinav.baselines import SensorEvent, run_events, wind_dead_reckoning
 from vdm_estimator.giinav.config import GiiNavConfig, ImuNoise
-from vdm_estimator.navigate import run_navigation
+from vdm_estimator.navigate import NIS_STREAMS, run_navigation
 from vdm_estimator.outages import outage_windows_ns
 from vdm_estimator.sensor_sigma import GnssSigmas
 from vdm_estimator.solution import Solution
@@ -88,7 +88,7 @@ def vdm_arrays(raw: dict[str, Any], platform: str) -> dict[str, np.ndarray]:
         "t_ns": t, "lla": raw["lla"], "v_n": raw["v_n"], "q_nb": raw["q_nb"],
         "n_state": n_state, "step_ms": step_ms, "sigma": sigma, "wind_n": wind,
         "wind_sigma": wind_sd, "coef": coef, "coef_sigma": coef_sd,
-        "health": raw["health"], "mode": raw["mode"],
+        "health": raw["health"], "mode": raw["mode"], "nis": raw["nis"],
     }  # fmt: skip
 
 
@@ -206,6 +206,8 @@ def navigate_methods(
         if name in VDM_VARIANTS and len(raw["t_ns"]):
             sol.add(name, **vdm_arrays(raw, cfg.model))
             meta.setdefault("health", {})[name] = health_summary(raw)
+            meta["nis_streams"] = list(NIS_STREAMS)
+            meta["nis_gates"] = raw.get("nis_gates", {})
             if "stats_full" in raw:
                 meta["stats"][name] = raw["stats_full"]
                 meta.setdefault("n_resets", {})[name] = raw["n_resets"]

@@ -174,7 +174,11 @@ def test_solution_file_round_trip_and_plots(tmp_path: Path) -> None:
                         FLAGS["imu_innovation"], 0),
         mode=((ref.t_ns >= T0 + 100 * NS) & (ref.t_ns < T0 + 220 * NS)).astype(np.int64)
         + 2 * (ref.t_ns >= T0 + 150 * NS),
+        # IMU NIS every epoch (above its gate of 22.5 in the last 50 s), baro every 10th
+        nis=np.column_stack([np.where(ref.t_ns > T0 + 350 * NS, 40.0, 3.0),
+                             np.where(np.arange(n) % 10 == 0, 0.5, np.nan)]),
     )  # fmt: skip
+    sol.meta["nis_streams"], sol.meta["nis_gates"] = ["imu", "baro"], {"imu": 22.5, "baro": 15.1}
     path = tmp_path / "sol.npz"
     sol.save(path)
     back = load_solution(path)
@@ -189,6 +193,7 @@ def test_solution_file_round_trip_and_plots(tmp_path: Path) -> None:
         "wind.png",
         "coefficients.png",
         "health.png",
+        "innovations.png",
     } <= names
     assert all(f.stat().st_size > 5000 for f in files)
 

@@ -16,7 +16,9 @@ def _rm(t_ns: int, n: int, value: float, period_ns: int = 100) -> Any:
     ekf = SimpleNamespace(
         x=np.full(n, value), P=np.diag(np.full(n - 1, 2.0 * value)), coasting=False
     )
-    return SimpleNamespace(ekf=ekf, t_ns=t_ns, t0_ns=0, period_ns=period_ns, health_status=None)
+    streams = {"imu": SimpleNamespace(nis=10.0 * value)}  # NIS of the epoch's IMU update
+    return SimpleNamespace(ekf=ekf, t_ns=t_ns, t0_ns=0, period_ns=period_ns, health_status=None,
+                           streams=streams)  # fmt: skip
 
 
 def _arrays(rec: _Recorder) -> tuple[Any, Any, Any, Any]:
@@ -38,6 +40,10 @@ def test_rows_in_epoch_order_replays_overwrite_and_shrink_clears_tail() -> None:
     assert x.shape == (5, N_PAD_X) and pd.shape == (5, N_PAD_DX)
     assert np.all(x[1, :6] == 2.0) and np.all(np.isnan(x[1, 6:]))
     assert np.all(pd[1, :5] == 4.0) and np.all(np.isnan(pd[1, 5:]))
+    nis = rec.nis()  # the IMU column holds the last recording; streams absent are NaN
+    imu = navigate.NIS_STREAMS.index("imu")
+    assert nis[:, imu].tolist() == [10.0, 20.0, -30.0, -40.0, -50.0]
+    assert np.isnan(np.delete(nis, imu, axis=1)).all()
     assert np.all(x[2, :4] == -3.0) and np.all(np.isnan(x[2, 4:]))  # old tail cleared
     assert np.all(pd[2, :3] == -6.0) and np.all(np.isnan(pd[2, 3:]))
 

@@ -82,6 +82,7 @@ class _Stream:
     H: Arr = field(default_factory=lambda: np.zeros((0, 0)))
     rejected_since: int | None = None  # stamp of the first of the current run of rejections
     recover_idx: Arr = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    nis: float = math.nan  # NIS of the stream's last update in the latest epoch (NaN: none)
 
 
 class ResourceManager:
@@ -372,8 +373,10 @@ class ResourceManager:
         lo = self.t0_ns + j * self.period_ns - self._half
         u = self._command(self.t0_ns + j * self.period_ns)
         for s in self.streams.values():
+            s.nis = math.nan
             for t, smp in s.buffer.between(lo, lo + self.period_ns):
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
+                s.nis = r.nis
                 if self.health is not None:
                     self.health.on_update(s.sensor.name, t, r.accepted, r.nis, s.sensor.dim)
                 recovered = False

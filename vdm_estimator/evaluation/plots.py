@@ -1,7 +1,8 @@
 """PNG plots of an evaluation (matplotlib, Agg backend): outage trajectories in a local frame
 (as the paper's Fig. 5-6), horizontal error against time (Fig. 6d), state dimension and step
 timing, wind and coefficient estimates with their 1-sigma bounds, and the VDM's health timeline
-(integrity flags, coasting, outages, health resets, state dimension)."""
+(integrity flags, coasting, outages, health resets, state dimension) and its NIS per stream
+against the gates."""
 
 from __future__ import annotations
 
@@ -159,6 +160,45 @@ def _health(sol: Solution, outages: Sequence[tuple[float, float]], t0_ns: int,
     return True
 
 
+def _innovations(sol: Solution, outages: Sequence[tuple[float, float]], t0_ns: int,
+                 path: Path) -> bool:  # fmt: skip
+    """NIS of each stream the VDM fused, per epoch, against its gate (as PX4's
+    ``ecl_ekf_analysis`` test ratios): one panel per stream, log scale, GNSS outages shaded.
+    Points above the gate were rejected (or force-fused by the recovery)."""
+    v = sol.methods.get("vdm")
+    names = sol.meta.get("nis_streams")
+    if v is None or "nis" not in v or not names:
+        return False
+    nis = np.asarray(v["nis"], dtype=float)
+    used = [i for i in range(nis.shape[1]) if np.isfinite(nis[:, i]).any()]
+    if not used:
+        return False
+    t = (v["t_ns"] - t0_ns) / NS / 60.0
+    gates = sol.meta.get("nis_gates", {})
+    fig, axes = plt.subplots(len(used), 1, figsize=(10, 1.8 * len(used) + 0.8), sharex=True,
+                             squeeze=False)  # fmt: skip
+    for ax, i in zip(axes[:, 0], used, strict=True):
+        name = names[i]
+        ok = np.isfinite(nis[:, i]) & (nis[:, i] > 0)
+        ax.plot(t[ok], nis[ok, i], ".", ms=1, color="tab:blue")
+        if name in gates:
+            ax.axhline(gates[name], color="tab:red", lw=1, label="gate")
+            above = ok & (nis[:, i] > gates[name])
+            ax.set_title(f"{name}: {np.count_nonzero(above)} of {np.count_nonzero(ok)} epochs "
+                         "above the gate", fontsize=9, loc="left")  # fmt: skip
+        for start_s, dur_s in outages:
+            ax.axvspan(start_s / 60.0, (start_s + dur_s) / 60.0, color="tab:gray", alpha=0.2)
+        ax.set_yscale("log")
+        ax.set_ylabel("NIS")
+        ax.grid(alpha=0.3, which="both")
+    axes[-1, 0].set_xlabel("flight time [min]")
+    fig.suptitle("VDM normalised innovation squared per stream (grey: GNSS outages)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def _wind(sol: Solution, ref: Trajectory, t0_ns: int, path: Path) -> bool:
     v = sol.methods.get("vdm")
     if v is None or "wind_n" not in v:
@@ -260,4 +300,6 @@ def write_plots(
         written.append(out_dir / "wind.png")
     if _health(sol, outages, t0_ns, out_dir / "health.png"):
         written.append(out_dir / "health.png")
+    if _innovations(sol, outages, t0_ns, out_dir / "innovations.png"):
+        written.append(out_dir / "innovations.png")
     return written
