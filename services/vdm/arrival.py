@@ -14,7 +14,9 @@ waiting time: the configured one, or ``MARGIN`` times the 99th percentile of the
 result (a later sample is back-propagated exactly): it only saves the recomputation, while the
 predicted output (:mod:`services.vdm.predictor`) keeps ``nav/vdm``'s latency. This is the
 fusion horizon of PX4 EKF2 (the filter runs behind by the sensors' delay, an output predictor
-brings the solution to the present), with the delay measured instead of configured.
+brings the solution to the present), with the delay measured instead of configured. In the
+service's ``wait`` latency mode, which publishes only the filter's epochs, a longer wait is also
+a later ``nav/vdm``; ``rollback`` mode keeps its waits (services.vdm.service.ADAPTIVE_WAIT).
 """
 
 from __future__ import annotations
