@@ -33,6 +33,13 @@ COLOURS = {
 }
 
 
+def _save(fig: plt.Figure, path: Path, dpi: int = 110) -> None:
+    """Lay out, write and close one figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+
+
 def _outage_trajectories(
     trajs: dict[str, Trajectory], ref: Trajectory, t_a: int, t_b: int, path: Path, title: str
 ) -> None:
@@ -58,9 +65,7 @@ def _outage_trajectories(
     ax.axis("equal")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _error_vs_time(
@@ -88,9 +93,7 @@ def _error_vs_time(
     ax.set_title("Horizontal position error against the reference")
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def _state_and_timing(sol: Solution, t0_ns: int, path: Path) -> bool:
@@ -108,9 +111,7 @@ def _state_and_timing(sol: Solution, t0_ns: int, path: Path) -> bool:
     a2.set_yscale("log")
     a2.grid(alpha=0.3, which="both")
     a1.set_title("VDM state dimension and per-step processing time")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return True
 
 
@@ -154,9 +155,7 @@ def _health(sol: Solution, outages: Sequence[tuple[float, float]], t0_ns: int,
     a2.set_ylabel("states")
     a2.set_xlabel("flight time [min]")
     a2.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return True
 
 
@@ -193,9 +192,7 @@ def _innovations(sol: Solution, outages: Sequence[tuple[float, float]], t0_ns: i
         ax.grid(alpha=0.3, which="both")
     axes[-1, 0].set_xlabel("flight time [min]")
     fig.suptitle("VDM normalised innovation squared per stream (grey: GNSS outages)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return True
 
 
@@ -229,9 +226,7 @@ def _wind(sol: Solution, ref: Trajectory, t0_ns: int, path: Path) -> bool:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8, loc="upper right")
     axes[-1].set_xlabel("flight time [min]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return True
 
 
@@ -260,9 +255,7 @@ def _coefficients(sol: Solution, t0_ns: int, path: Path) -> bool:
         ax.set_title(names[i], fontsize=8)
         ax.tick_params(labelsize=7)
     fig.suptitle("Aerodynamic coefficient estimates (1 sigma band; dashed: truth mapping)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save(fig, path, dpi=100)
     return True
 
 
