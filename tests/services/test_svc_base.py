@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -132,38 +133,55 @@ def test_service_status_liveliness_and_rejects(
     assert handled and all(k == keys.key(keys.GNSS_POS) for k in handled)
 
 
+def _flood(
+    session: zenoh.Session,
+    client_settings: ZenohSettings,
+    suffix: str,
+    payloads: list[bytes],
+    make_handle: Callable[[Service], Callable[[str, bytes], None]],
+) -> Service:
+    """A slow consumer (``make_handle(svc)``, inbox of 10) on ``suffix`` behind a BLOCK
+    publisher of ``payloads``; returns the service once every payload is handled or dropped."""
+    config = ServiceConfig(
+        name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
+    )
+    n = len(payloads)
+    svc_session = zenoh.open(client_settings.to_config())
+    with svc_session, Service(svc_session, config) as svc:
+        svc.subscribe(suffix)
+        t = threading.Thread(target=svc.run_forever, args=(make_handle(svc),))
+        t.start()
+        try:
+            pub = session.declare_publisher(
+                keys.key(suffix), congestion_control=zenoh.CongestionControl.BLOCK
+            )
+            assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
+            for payload in payloads:
+                pub.put(payload)
+            wait_for(lambda: svc.counters["received"] + svc.counters["dropped"] >= n, 20)
+        finally:
+            config.stop.set()
+            t.join(5)
+    return svc
+
+
 def test_full_inbox_drops_and_counts(
     session: zenoh.Session, client_settings: ZenohSettings
 ) -> None:
     """A slow consumer (1 ms per sample, inbox of 10) behind a BLOCK publisher of 400 samples."""
-    config = ServiceConfig(
-        name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
-    )
     n = 400
-    svc_session = zenoh.open(client_settings.to_config())
-    with svc_session, Service(svc_session, config) as svc:
-        svc.subscribe(keys.IMU)
-        handled: list[int] = []
+    handled: list[int] = []
 
+    def make_handle(_svc: Service) -> Callable[[str, bytes], None]:
         def handle(_key: str, _payload: bytes) -> None:
             time.sleep(0.001)
             handled.append(1)
 
-        t = threading.Thread(target=svc.run_forever, args=(handle,))
-        t.start()
-        try:
-            pub = session.declare_publisher(
-                keys.key(keys.IMU), congestion_control=zenoh.CongestionControl.BLOCK
-            )
-            assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
-            for i in range(n):
-                pub.put(
-                    encode(GnssPos(t_ns=i, source="t", lla=(0.1, 0.2, 3.0), sigma_ned=(1, 1, 1)))
-                )
-            wait_for(lambda: len(handled) + svc.counters["dropped"] >= n, 20)
-        finally:
-            config.stop.set()
-            t.join(5)
+        return handle
+
+    payloads = [encode(GnssPos(t_ns=i, source="t", lla=(0.1, 0.2, 3.0), sigma_ned=(1, 1, 1)))
+                for i in range(n)]  # fmt: skip
+    svc = _flood(session, client_settings, keys.IMU, payloads, make_handle)
     assert svc.counters["dropped"] > 0 and len(handled) + svc.counters["dropped"] == n
 
 
@@ -173,36 +191,20 @@ def test_stamps_after_dropped_samples_are_not_future(
     """Samples 0.1 s apart into an inbox of 10 behind a 1-ms consumer: runs of more than 2 s of
     flight are dropped. The first sample after each loss re-learns the flight clock (a gap
     marker, ``clock_resyncs``) instead of being rejected as far-future."""
-    config = ServiceConfig(
-        name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
-    )
-    n = 3000
-    svc_session = zenoh.open(client_settings.to_config())
-    with svc_session, Service(svc_session, config) as svc:
-        svc.subscribe(keys.GNSS_POS)
-        stamps: list[int] = []
+    stamps: list[int] = []
 
+    def make_handle(svc: Service) -> Callable[[str, bytes], None]:
         def handle(key: str, payload: bytes) -> None:
             time.sleep(0.001)
             msg = svc.decode(payload, key)
             if msg is not None:
                 stamps.append(msg.t_ns)
 
-        t = threading.Thread(target=svc.run_forever, args=(handle,))
-        t.start()
-        try:
-            pub = session.declare_publisher(
-                keys.key(keys.GNSS_POS), congestion_control=zenoh.CongestionControl.BLOCK
-            )
-            assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
-            for i in range(n):
-                msg = GnssPos(t_ns=(1 + i) * 100_000_000, source="t", lla=(0.1, 0.2, 3.0),
-                              sigma_ned=(1, 1, 1))  # fmt: skip
-                pub.put(encode(msg))
-            wait_for(lambda: svc.counters["received"] + svc.counters["dropped"] >= n, 20)
-        finally:
-            config.stop.set()
-            t.join(5)
+        return handle
+
+    payloads = [encode(GnssPos(t_ns=(1 + i) * 100_000_000, source="t", lla=(0.1, 0.2, 3.0),
+                               sigma_ned=(1, 1, 1))) for i in range(3000)]  # fmt: skip
+    svc = _flood(session, client_settings, keys.GNSS_POS, payloads, make_handle)
     gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
     assert max(gaps) > 2_000_000_000  # more than max_ahead_s of flight was lost at once
     assert svc.counters["future"] == 0 and svc.stamps.resyncs > 0
