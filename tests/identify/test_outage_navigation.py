@@ -19,14 +19,14 @@ coefficients, and one outage's error (+-10 % with small input changes) decided t
 doubled coefficients navigated best in two of four runs. A new platform's navigation flight is
 not the calibration flight, and a short GNSS period before the outage is where the starting
 coefficients matter. Cost: six simulated flights, three identifications, nine navigation runs
-(500 s in one process on the 2-core CI machine; the seed pairs run two at a time).
+(about 500 s of one core; the fixture keeps both of the CI machine's cores busy).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -95,7 +95,8 @@ def _outage_rms(flight: Path, cfg_path: Path) -> float:
     return float(np.sqrt(np.mean(np.sum(d[:, :2] ** 2, axis=1))))
 
 
-def _one_pair(tmp: Path, seed: int) -> dict[str, float]:
+def _prepare(tmp: Path, seed: int) -> tuple[Path, dict[str, Path]]:
+    """One seed pair's two flights, the identification, and the three starting configs."""
     cal = _fly(tmp / f"cal{seed}.mcap", seed, CAL_S, (), CAL_WIND)
     nav = _fly(tmp / f"nav{seed}.mcap", seed + 100, OUT_START + OUT_DUR,
                ((OUT_START, OUT_DUR),), NAV_WIND)  # fmt: skip
@@ -103,21 +104,26 @@ def _one_pair(tmp: Path, seed: int) -> dict[str, float]:
         load_flight(cal, "reference"), load_identification_config("tp2"), window=CAL_WINDOW
     )
     coefs = yaml.safe_load(res.yaml_text)["coefficients"]
-    cfgs = {
+    return nav, {
         "identified": _config(tmp, f"ident{seed}", coefs, 1.0),
         "reference": _config(tmp, f"ref{seed}", None, 1.0),
         "off100": _config(tmp, f"off{seed}", None, 2.0),
     }
-    return {k: _outage_rms(nav, p) for k, p in cfgs.items()}
 
 
 @pytest.fixture(scope="module")
 def outage_rms(tmp_path_factory: pytest.TempPathFactory) -> dict[int, dict[str, float]]:
-    """The three seed pairs, two at a time (the pairs are independent; forked workers)."""
+    """The three seed pairs on two forked workers: each pair's preparation, then its three
+    navigation runs as jobs of their own (one job per pair left a worker idle a third of the
+    time)."""
     tmp = tmp_path_factory.mktemp("onboarding")
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
-        futures = {s: pool.submit(_one_pair, tmp, s) for s in SEEDS}
-        return {s: f.result() for s, f in futures.items()}
+        preps = {s: pool.submit(_prepare, tmp, s) for s in SEEDS}
+        runs: dict[int, dict[str, Future[float]]] = {}
+        for s, prep in preps.items():
+            nav, cfgs = prep.result()
+            runs[s] = {k: pool.submit(_outage_rms, nav, p) for k, p in cfgs.items()}
+        return {s: {k: f.result() for k, f in r.items()} for s, r in runs.items()}
 
 
 def test_identified_coefficients_navigate_the_outage(
