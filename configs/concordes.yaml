@@ -21,7 +21,8 @@ airframe:
   D: {value: 0.20, unit: m, min: 0.01, max: 5, description: "propeller diameter", source: "PARAMETERS.md: about 0.20"}
 
 atmosphere:
-  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density used by the VDM (ISA near 500 m)", source: "ISA 1976 at 500 m: 1.167; rounded"}
+  model: constant  # rho below whatever the height (isa: the ISA 1976 troposphere at the height state; docs/estimator.md round 7)
+  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density of the constant model (with isa: before the first height)", source: "ISA 1976 at 500 m: 1.167; rounded"}
 
 # Eq. (5): a_dot = (gain * u + offset - a) / tau. Commands u are normalised (docs/conventions.md).
 actuators:

@@ -16,6 +16,7 @@ free. Whether the file's actuators and coefficients match that model is checked 
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from shared.atmosphere import isa_density
 from vdm_estimator.config_reader import ConfigError, Reader
 from vdm_estimator.tuning import Tuning, parse_tuning
 
@@ -34,6 +36,8 @@ SCHEMA = 1
 #: any ``platform.name`` works, the code belongs to the kind (``docs/new-platform.md``)
 KIND_MODELS: dict[str, str] = {"conventional": "tp2", "delta": "concordes"}
 PLATFORM_KINDS = tuple(KIND_MODELS)
+#: ``atmosphere.model`` choices (``PlatformConfig.density``)
+ATMOSPHERES = ("isa", "constant")
 #: the model names accepted as ``platform.kind`` spellings, and the kinds of the shipped configs
 KIND_ALIASES: dict[str, str] = {m: k for k, m in KIND_MODELS.items()}
 #: unit of an actuator's state by actuator name (others: surface deflections, rad)
@@ -133,6 +137,17 @@ class PlatformConfig:
     #: :func:`generic_coefficients`, for a config written without the section)
     coefficients_source: str = "config"
     extra: Mapping[str, Any] = field(default_factory=dict)
+    #: ``atmosphere.model``: ``constant`` (``rho`` whatever the height; the default) or ``isa``
+    #: (the ISA troposphere's density at the height state, ``shared.atmosphere``; measured no
+    #: better on the evaluation flights, which stay near 500 m: ``docs/estimator.md`` round 7)
+    atmosphere: str = "constant"
+
+    def density(self, h_m: float | None) -> float:
+        """Air density [kg/m^3] the VDM uses at height ``h_m`` [m] (None or non-finite with the
+        ISA model: ``rho``, the configured value)."""
+        if self.atmosphere == "constant" or h_m is None or not math.isfinite(h_m):
+            return self.rho
+        return isa_density(h_m)
 
     @property
     def model(self) -> str:
@@ -388,6 +403,9 @@ def parse_platform_config(data: Any, path: str = "<memory>") -> PlatformConfig:
         filter=_filter(r),
         tuning=parse_tuning(r),
         coefficients_source="config" if has_coef else "generic",
+        atmosphere=r.string("atmosphere.model", ATMOSPHERES)
+        if r.has("atmosphere.model")
+        else "constant",
     )
     r.check_unknown()
     return _physical(cfg)

@@ -132,3 +132,20 @@ def test_physical_limits_hold_without_yaml_bounds(edit: Any, match: str) -> None
     edit(data)
     with pytest.raises(ConfigError, match=match):
         parse_platform_config(data, "cfg.yaml")
+
+
+def test_atmosphere_model() -> None:
+    """``atmosphere.model``: ``constant`` (the shipped configs, and when absent) keeps ``rho``
+    whatever the height; ``isa`` follows the ISA; any other value is an error naming the key."""
+    data = _raw("tp2")
+    cfg = parse_platform_config(data, "cfg.yaml")
+    assert cfg.atmosphere == "constant" and cfg.density(1000.0) == cfg.rho
+    del data["atmosphere"]["model"]
+    assert parse_platform_config(data, "cfg.yaml").atmosphere == "constant"
+    data["atmosphere"]["model"] = "isa"
+    isa = parse_platform_config(data, "cfg.yaml")
+    assert isa.density(1000.0) == pytest.approx(1.1117, abs=2e-4)
+    assert isa.density(None) == isa.rho
+    data["atmosphere"]["model"] = "us76"
+    with pytest.raises(ConfigError, match=r"atmosphere\.model: must be one of"):
+        parse_platform_config(data, "cfg.yaml")

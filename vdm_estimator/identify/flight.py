@@ -9,6 +9,7 @@ Times are seconds after the flight's ``t0_ns`` (GPS time).
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -98,6 +99,7 @@ def load_flight(
         if given.size:
             tas_sigma = float(np.median(given))
     dt = np.asarray(imu["dt_s"], float)
+    gnss_h = log.arrays(keys.GNSS_POS)["lla"][:, 2] if keys.GNSS_POS in have else np.zeros(0)
     return FlightInputs(
         t_imu=_sec(imu["t_ns"], t0), f_imu=f_imu, w_imu=w_imu, nav_t=nav_t,
         v_n=np.asarray(v_n, float), q_nb=np.asarray(q, float), cmd_t=_sec(cc["t_ns"], t0),
@@ -105,5 +107,5 @@ def load_flight(
         gnss_t=gnss_t, imu_dt=float(np.median(dt)) if dt.size else 0.0, act_ref=act_ref,
         wind_ref=None if wind_ref is None else np.asarray(wind_ref, float), nav_source=source,
         truth=truth, label=str(path), tas_t=tas_t, tas=tas, tas_sigma=tas_sigma,
-        has_reference=has_ref,
+        has_reference=has_ref, h_mean=float(np.mean(gnss_h)) if gnss_h.size else math.nan,
     )  # fmt: skip

@@ -14,6 +14,7 @@ Inputs are plain arrays (:class:`FlightInputs`), filled from a flight log by
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +65,7 @@ class FlightInputs:
     tas_t: Arr | None = None  #: (P,) pitot sample times [s]
     tas: Arr | None = None  #: (P,) pitot true airspeed along body x [m/s]
     tas_sigma: float = 0.5  #: pitot white noise 1-sigma [m/s]
+    h_mean: float = math.nan  #: mean GNSS height of the flight [m] (its air density), NaN: none
     truth: dict[str, float] = field(default_factory=dict)
     label: str = "<memory>"
     has_reference: bool = False  #: the log has a reference trajectory (used or not)
@@ -84,6 +86,7 @@ class Samples:
     wind_ref: Arr | None
     tas: Arr | None = None  #: (N,) pitot airspeed [m/s] (NaN where none), or None
     tas_sigma: float = 0.5
+    h_mean: float = math.nan  #: mean height [m] (``FlightInputs.h_mean``)
 
 
 def quat_to_dcm_many(q: Arr) -> Arr:
@@ -191,4 +194,5 @@ def prepare(
         wind_ref=wind,
         tas=tas,
         tas_sigma=fi.tas_sigma,
+        h_mean=fi.h_mean,
     )

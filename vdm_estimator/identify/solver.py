@@ -76,9 +76,11 @@ class FitResult:
         }
 
 
-def geometry(cfg: PlatformConfig) -> Geometry:
-    """Reference geometry of a platform config."""
-    return Geometry(S=cfg.S, b=cfg.b, c=cfg.c, D=cfg.D, rho=cfg.rho)
+def geometry(cfg: PlatformConfig, h_m: float | None = None) -> Geometry:
+    """Reference geometry of a platform config, with the density the VDM uses at height ``h_m``
+    (the flight's mean height; None: the configured ``rho``). One density per flight: the
+    heights of a calibration flight move the ISA density by about 1 % per 100 m."""
+    return Geometry(S=cfg.S, b=cfg.b, c=cfg.c, D=cfg.D, rho=cfg.density(h_m))
 
 
 def targets(s: Samples, cfg: PlatformConfig) -> dict[str, Arr]:
@@ -259,7 +261,7 @@ def fit(
     ``accelerometer`` (a gust-resolving wind from the force equation, :mod:`.airdata`) or
     ``reference`` (the log's reference wind: every group refitted with it)."""
     priors = make_priors(model, prior)
-    geo = geometry(cfg)
+    geo = geometry(cfg, s.h_mean)
     y = targets(s, cfg)
     seg, edges = segment_index(s.t, wind_segment_s)
     n_seg = edges.size - 1

@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from shared.atmosphere import isa_density, isa_density_slope
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.model import Arr
 from vdm_estimator.layout import Model, load_model
@@ -97,6 +98,36 @@ class VdmPlatform:
         self._wm_dx = self.layout.sdx("wind_mean").start
         self._coef_bounds = self._sign_bounds()
         self._init_coefficient_model()
+        # air density: a parameter of the generated code, set from the height state before
+        # every evaluation (ISA); its height derivative enters F and H as a column term
+        self._rho_i = model.p_index("rho") if "rho" in model.p_names else -1
+        self._isa = cfg.atmosphere == "isa" and self._rho_i >= 0
+        self._h_x = self._pos0 + 2
+        self.down_dx = self._dpos0 + 2
+        self._fp, self._fm = np.zeros(self.n_x), np.zeros(self.n_x)
+
+    def set_density(self, x: Arr) -> None:
+        """The density parameter at ``x``'s height (ISA model; else it stays ``rho``)."""
+        if self._isa:
+            self.p[self._rho_i] = isa_density(float(x[self._h_x]))
+
+    def density_column(self, fn: GenFn, x: Arr, u: Arr, plus: Arr, minus: Arr) -> float:
+        """``d rho / d dx_down`` [kg/m^4] (0 without the ISA model); ``plus - minus`` becomes
+        ``d fn / d rho`` times it: ``fn`` (a generated function of ``p``) evaluated at the
+        density +-0.1 %, exact for the forces' linear dependence on ``rho``. The error-state
+        position is NED, so a metre down is a metre less height."""
+        if not self._isa:
+            return 0.0
+        h = float(x[self._h_x])
+        rho = isa_density(h)
+        d = 1e-3 * rho
+        self.p[self._rho_i] = rho + d
+        fn(x, u, self.p, plus)
+        self.p[self._rho_i] = rho - d
+        fn(x, u, self.p, minus)
+        self.p[self._rho_i] = rho
+        plus -= minus
+        return -isa_density_slope(h) / (2.0 * d)
 
     def _init_coefficient_model(self) -> None:
         """Gauss-Markov pull of the coefficients toward their priors (full layout, ``tau > 0``)
@@ -210,6 +241,7 @@ class VdmPlatform:
     def f(self, x: Arr, u: Arr, out: Arr) -> None:
         """x_dot (n_x,), VDMNav eq. (1)-(6); plus the Gauss-Markov wind: ``w_D_dot = -w_D /
         tau_v`` and ``w_NE_dot = -(w_NE - wm_NE) / tau_h`` about the mean-wind state ``wm``."""
+        self.set_density(x)
         self._f(x, u, self.p, out)
         out[self._wd_x] += self._gm * x[self._wd_x]
         i, m = self._w_x, self._wm_x
@@ -221,7 +253,11 @@ class VdmPlatform:
 
     def F(self, x: Arr, u: Arr, out: Arr) -> None:
         """Error-state Jacobian (n_dx, n_dx), with the Gauss-Markov terms of :meth:`f`."""
+        self.set_density(x)
         self._F(x, u, self.p, out)
+        k = self.density_column(self._f, x, u, self._fp, self._fm)
+        if k != 0.0:  # the additive blocks' rows (the density moves no kinematic rate)
+            out[self._add_dx, self.down_dx] += k * self._fp[self._add]
         out[self._wd_dx, self._wd_dx] += self._gm
         i, m = self._w_dx, self._wm_dx
         for a in (0, 1):
@@ -233,6 +269,7 @@ class VdmPlatform:
 
     def G(self, x: Arr, u: Arr, out: Arr) -> None:
         """Noise-input Jacobian (n_dx, n_w)."""
+        self.set_density(x)
         self._G(x, u, self.p, out)
 
     def retract(self, x: Arr, dx: Arr, out: Arr) -> None:

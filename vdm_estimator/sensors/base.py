@@ -38,6 +38,8 @@ class GeneratedSensor:
     dim: ClassVar[int] = 0
     #: message type handled (``shared.messages`` class)
     message: ClassVar[type]
+    #: the model depends on the air density (forces), so on the height through the ISA
+    uses_density: ClassVar[bool] = False
 
     def __init__(self, cfg: SensorConfig) -> None:
         if cfg.name != self.name:
@@ -64,6 +66,7 @@ class GeneratedSensor:
         self.platform = platform
         self._h, self._H = platform.observation(self.name)
         self._p = platform.p
+        self._zp, self._zm = np.zeros(self.dim), np.zeros(self.dim)
 
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:
         """``(z, R)`` of a message; subclasses implement it."""
@@ -71,9 +74,21 @@ class GeneratedSensor:
 
     def observe(self, x: Arr, u: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
         """``y = z - h(x, u)`` and ``H`` (m, n_dx) from the generated code."""
-        self._h(x, u, self._p, self._zhat)
-        self._H(x, u, self._p, H_out)
+        self.model_at(x, u, self._zhat, H_out)
         np.subtract(z, self._zhat, out=y_out)
+
+    def model_at(self, x: Arr, u: Arr, zhat: Arr, H_out: Arr) -> None:
+        """``h(x, u)`` and its Jacobian, the air density at ``x``'s height (its height
+        derivative in the down column: :meth:`VdmPlatform.density_column`)."""
+        pl = self.platform
+        if self.uses_density:
+            pl.set_density(x)
+        self._h(x, u, self._p, zhat)
+        self._H(x, u, self._p, H_out)
+        if self.uses_density:
+            k = pl.density_column(self._h, x, u, self._zp, self._zm)
+            if k != 0.0:
+                H_out[:, pl.down_dx] += k * self._zp
 
     def check(self, msg: Any) -> None:
         """TypeError naming the sensor if ``msg`` is not its message type."""

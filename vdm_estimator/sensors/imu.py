@@ -1,6 +1,9 @@
 """IMU sensor (VDMNav eq. (17)-(18)): specific force and angular rate at the IMU, with biases.
 
-In the VDM filter the IMU is an observation (the prediction is driven by the commands).
+In the VDM filter the IMU is an observation (the prediction is driven by the commands). Its
+samples are interval means stamped at the interval's end (``docs/conventions.md``) and are
+compared with the model at the stamp: the model at the interval's middle was measured and not
+taken (``docs/estimator.md``, round 7).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ class Imu(GeneratedSensor):
     name = "imu"
     dim = 6
     message = ImuSample
+    uses_density = True  # the specific force: with the ISA, a function of the height too
     _R: Arr | None = None  # constant (configured), shared by all samples
 
     def measurement(self, msg: Any) -> tuple[Arr, Arr]:

@@ -18,6 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
+from shared import atmosphere
 from vdm_estimator.sim import layout as L  # noqa: N812
 
 Arr = np.ndarray
@@ -25,8 +26,9 @@ Arr = np.ndarray
 
 @njit(cache=True)
 def air_density(h: float, rho0: float) -> float:
-    """ISA troposphere density [kg/m^3] at height ``h`` [m] scaled to sea-level ``rho0``."""
-    return rho0 * (1.0 - 2.25577e-5 * h) ** 4.2559
+    """ISA troposphere density [kg/m^3] at height ``h`` [m] scaled to sea-level ``rho0``
+    (``shared.atmosphere``, compiled)."""
+    return rho0 * (1.0 - atmosphere.LAPSE_PER_M * h) ** atmosphere.EXPONENT
 
 
 @njit(cache=True)
