@@ -122,14 +122,18 @@ def _sensors(
     sp, sv = np.array([0.5, 0.5, 1.0]), np.array([0.03, 0.03, 0.06])
     h_imu, h_pos, h_vel = pl.model.h["imu"], pl.model.h["gnss_pos"], pl.model.h["gnss_vel"]
     out: list[tuple[str, int, Message]] = []
-    z6, z3 = np.zeros(6), np.zeros(3)
+    z6, z6p, z3 = np.zeros(6), np.zeros(6), np.zeros(3)
     every = round(gnss_period_s / pl.cfg.filter.period_s)
     for j in range(len(ts)):
         t = int(ts[j])
         out.append((keys.CC, t, ControlCommand(t, "synthetic", tuple(float(v) for v in us[j]))))
         if j == 0:
             continue
+        # the interval mean over (t_{j-1}, t_j], like a real IMU (trapezoid of the end points)
+        h_imu(xs[j - 1], us[j - 1], pl.p, z6p)
         h_imu(xs[j], us[j - 1], pl.p, z6)
+        z6 += z6p
+        z6 *= 0.5
         f = z6[:3] + rng.normal(0, sig_f, 3)
         w = z6[3:] + rng.normal(0, sig_w, 3)
         out.append((keys.IMU, t, ImuSample(t, "synthetic", _t3(f), _t3(w), pl.cfg.filter.period_s)))
