@@ -25,7 +25,8 @@ airframe:
   D: {value: 1.905, unit: m, min: 0.01, max: 5, description: "propeller diameter", source: "c172p propeller: diameter 75 in"}
 
 atmosphere:
-  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density used by the VDM (ISA near 500 m)", source: "ISA 1976 at 500 m: 1.167; rounded"}
+  model: constant  # rho below whatever the height (isa: the ISA 1976 troposphere at the height state; docs/estimator.md round 7)
+  rho: {value: 1.2, unit: kg/m^3, min: 0.3, max: 1.5, description: "air density of the constant model (with isa: before the first height)", source: "ISA 1976 at 500 m: 1.167; rounded"}
 
 # Eq. (5): a_dot = (gain * u + offset - a) / tau. Commands u are normalised (docs/conventions.md).
 actuators:
@@ -37,19 +38,19 @@ actuators:
     sigma: {value: 2.0, unit: rev/s/sqrt(s), min: 0, max: 1000, description: "process noise of the actuator state", source: "tuned"}
   - name: da
     command: aileron
-    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "aileron servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    tau: {value: 0.01, unit: s, min: 0.001, max: 5, description: "aileron servo lag", source: "measured: the c172p FCS moves its surfaces within 10 ms of the command (rtf15 seed 0: truth deflection against eq. (5), rms aileron / elevator / rudder 0.0039 / 0.0008 / 0.0008 rad at 10 ms, 0.0048 / 0.0026 / 0.0014 at the 40 ms guessed before)"}
     gain: {value: 0.2618, unit: rad, min: -2, max: 2, description: "aileron deflection per unit command", source: "c172p FCS: 0.1309 rad (left - right)/2 at command 0.5"}
     offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "aileron trim offset", source: "chosen"}
     sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
   - name: de
     command: elevator
-    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "elevator servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    tau: {value: 0.01, unit: s, min: 0.001, max: 5, description: "elevator servo lag", source: "measured: the c172p FCS moves its surfaces within 10 ms of the command (rtf15 seed 0: truth deflection against eq. (5), rms aileron / elevator / rudder 0.0039 / 0.0008 / 0.0008 rad at 10 ms, 0.0048 / 0.0026 / 0.0014 at the 40 ms guessed before)"}
     gain: {value: 0.4014, unit: rad, min: -2, max: 2, description: "elevator deflection per unit command", source: "c172p FCS: 0.2007 rad at command 0.5"}
     offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "elevator trim offset", source: "chosen"}
     sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
   - name: dr
     command: rudder
-    tau: {value: 0.04, unit: s, min: 0.001, max: 5, description: "rudder servo lag", source: "PARAMETERS.md: servos about 40 ms"}
+    tau: {value: 0.01, unit: s, min: 0.001, max: 5, description: "rudder servo lag", source: "measured: the c172p FCS moves its surfaces within 10 ms of the command (rtf15 seed 0: truth deflection against eq. (5), rms aileron / elevator / rudder 0.0039 / 0.0008 / 0.0008 rad at 10 ms, 0.0048 / 0.0026 / 0.0014 at the 40 ms guessed before)"}
     gain: {value: 0.2793, unit: rad, min: -2, max: 2, description: "rudder deflection per unit command", source: "c172p FCS: 0.1396 rad at command 0.5"}
     offset: {value: 0.0, unit: rad, min: -1, max: 1, description: "rudder trim offset", source: "chosen"}
     sigma: {value: 0.01, unit: rad/sqrt(s), min: 0, max: 10, description: "process noise of the actuator state", source: "tuned"}
