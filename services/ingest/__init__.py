@@ -42,6 +42,15 @@ def build_parser(p: argparse.ArgumentParser) -> None:
         "--servo-map", dest="servo_map", help="MAVLink outputs, e.g. 3:throttle,1:surface,2:surface"
     )
     p.add_argument("--mav-sysid", dest="mav_sysid", type=int, help="our MAVLink system id")
+    p.add_argument(
+        "--gps-input", dest="gps_input", choices=("coasting", "always"),
+        help="--mavlink: send the VDM solution to the autopilot as GPS_INPUT while the VDM is "
+        "coasting, or always (default: never)",
+    )  # fmt: skip
+    p.add_argument(
+        "--gps-input-rate", dest="gps_input_rate", type=float, metavar="HZ",
+        help="--gps-input: at most HZ messages a second (default 5)",
+    )  # fmt: skip
     p.add_argument("--linger", type=float, metavar="S", help="keep running S s after a replay/sim")
 
 

@@ -2,7 +2,9 @@
 
 Publishes sensors on ``sensor/*``, ``autopilot/cc/raw``, ``time/sync``, reference truth on
 ``reference/truth``, GNSS always on ``reference/gnss/*`` and, outside outages, on
-``sensor/gnss/*``. Listens to ``cmd/gnss_outage``.
+``sensor/gnss/*``. Listens to ``cmd/gnss_outage``; with ``gps_input`` (MAVLink source only) also
+to ``nav/vdm``, whose solutions go back to the autopilot as ``GPS_INPUT``
+(:mod:`services.ingest.gps_input`).
 """
 
 from __future__ import annotations
@@ -14,10 +16,11 @@ from collections.abc import Iterable, Iterator
 import zenoh
 
 from services.ingest.gate import REPLAYED_SUFFIXES, OutageGate, route
+from services.ingest.gps_input import GpsInputFeed
 from shared import keys
 from shared.commands import receive
-from shared.messages import GnssOutageCommand, Message
-from shared.service import Service, ServiceConfig
+from shared.messages import GnssOutageCommand, Message, NavSolution
+from shared.service import WRONG_KIND, Service, ServiceConfig
 
 log = logging.getLogger(__name__)
 
@@ -34,10 +37,30 @@ class Ingest(Service):
         self.subscribe(keys.CMD_GNSS_OUTAGE)
         for name in ("published", "skipped", "gnss_withheld", "outages"):
             self.counters[name] = 0
+        #: the autopilot feed (``GPS_INPUT``), set by the MAVLink source when ``gps_input``
+        self.feed: GpsInputFeed | None = None
+        if config.get("gps_input"):
+            self.subscribe(keys.NAV_VDM)
+            self.counters.update(gps_input_sent=0, gps_input_solutions=0)
 
     def handle(self, key: str, payload: bytes) -> None:
-        """Inbox handler: outage commands (typed, answered on ``ack/ingest``, counted)."""
+        """Inbox handler: outage commands (typed, answered on ``ack/ingest``, counted) and, with
+        ``gps_input``, the VDM's solutions for the autopilot."""
+        if keys.suffix_of(key) == keys.NAV_VDM:
+            self.on_solution(key, payload)
+            return
         receive(self, key, payload, self.on_outage)
+
+    def on_solution(self, key: str, payload: bytes) -> None:
+        """A VDM solution: to the autopilot feed (if the link is up)."""
+        msg = self.decode(payload, key)
+        if not isinstance(msg, NavSolution):
+            if msg is not None:
+                self.reject(WRONG_KIND, key, f"expected a nav solution, got {msg.KIND}")
+            return
+        self.counters["gps_input_solutions"] += 1
+        if self.feed is not None and self.feed.on_solution(msg):
+            self.counters["gps_input_sent"] += 1
 
     def on_outage(self, cmd: Message) -> str | None:
         """Apply one outage command (None: obeyed; else why not)."""
@@ -113,6 +136,8 @@ def flight_samples(path: str) -> Iterator[Sample]:
 
 def run(config: ServiceConfig, session: zenoh.Session) -> None:
     """Run the ingest service until its source ends (replay, simulation) or the stop event."""
+    if config.get("gps_input") and not config.get("mavlink"):
+        raise ValueError("ingest: --gps-input needs the MAVLink source (--mavlink ENDPOINT)")
     with Ingest(session, config) as svc:
         wait_s = float(config.get("wait_subscribers", 0.0))
         if wait_s > 0 and not svc.wait_for_subscribers(wait_s):
