@@ -33,6 +33,8 @@ GPS_EPOCH_UNIX_S = 315_964_800
 WEEK_S = 604_800
 FIX_3D, NO_FIX = 3, 0
 NOMINAL_SATELLITES = 10
+#: messages a second at most, unless configured (``--gps-input-rate``)
+DEFAULT_RATE_HZ = 5.0
 
 
 def gps_week(t_ns: int) -> tuple[int, int]:
@@ -76,7 +78,7 @@ class GpsInputFeed:
         self,
         conn: Any,
         when: str = "coasting",
-        rate_hz: float = 5.0,
+        rate_hz: float = DEFAULT_RATE_HZ,
         gps_id: int = 0,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
@@ -87,7 +89,7 @@ class GpsInputFeed:
         self.conn, self.when, self.gps_id, self.clock = conn, when, gps_id, clock
         self.min_period_s = 1.0 / rate_hz
         self.last_sent = -math.inf
-        self.sent = 0
+        self.sent = 0  #: messages sent (the ingest's ``gps_input_sent``)
 
     def on_solution(self, msg: NavSolution) -> bool:
         """Send one solution if due (``when``, rate); returns whether it was sent."""

@@ -19,7 +19,7 @@ os.environ.setdefault("MAVLINK20", "1")  # PX4 speaks MAVLink 2; pymavlink reads
 from pymavlink import mavutil  # noqa: E402
 
 from services.ingest import px4
-from services.ingest.gps_input import GpsInputFeed
+from services.ingest.gps_input import DEFAULT_RATE_HZ, GpsInputFeed
 from services.time_sync.rls import ClockModel
 from shared import keys
 from shared.messages import ControlCommandRaw, Message, TimeSync
@@ -157,7 +157,8 @@ def run_mavlink(svc: Ingest, url: str) -> None:
     link = Px4Link(svc, url)
     when = svc.config.get("gps_input")
     if when:
-        svc.feed = GpsInputFeed(link.conn, str(when), float(svc.config.get("gps_input_rate", 5.0)))
+        rate = float(svc.config.get("gps_input_rate", DEFAULT_RATE_HZ))
+        svc.feed = GpsInputFeed(link.conn, str(when), rate)
         log.info("VDM solutions to the autopilot as GPS_INPUT (%s)", when)
     svc.publish_status()  # announces the link's counters: the socket is ready
     log.info("MAVLink source on %s", url)

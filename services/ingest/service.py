@@ -59,8 +59,9 @@ class Ingest(Service):
                 self.reject(WRONG_KIND, key, f"expected a nav solution, got {msg.KIND}")
             return
         self.counters["gps_input_solutions"] += 1
-        if self.feed is not None and self.feed.on_solution(msg):
-            self.counters["gps_input_sent"] += 1
+        if self.feed is not None:
+            self.feed.on_solution(msg)
+            self.counters["gps_input_sent"] = self.feed.sent
 
     def on_outage(self, cmd: Message) -> str | None:
         """Apply one outage command (None: obeyed; else why not)."""

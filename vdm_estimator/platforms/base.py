@@ -115,11 +115,11 @@ class VdmPlatform:
         """``d rho / d dx_down`` [kg/m^4] (0 without the ISA model); ``plus - minus`` becomes
         ``d fn / d rho`` times it: ``fn`` (a generated function of ``p``) evaluated at the
         density +-0.1 %, exact for the forces' linear dependence on ``rho``. The error-state
-        position is NED, so a metre down is a metre less height."""
+        position is NED, so a metre down is a metre less height. Called after
+        :meth:`set_density` for the same ``x`` (its density is the one perturbed)."""
         if not self._isa:
             return 0.0
-        h = float(x[self._h_x])
-        rho = isa_density(h)
+        rho = float(self.p[self._rho_i])
         d = 1e-3 * rho
         self.p[self._rho_i] = rho + d
         fn(x, u, self.p, plus)
@@ -127,7 +127,7 @@ class VdmPlatform:
         fn(x, u, self.p, minus)
         self.p[self._rho_i] = rho
         plus -= minus
-        return -isa_density_slope(h) / (2.0 * d)
+        return -isa_density_slope(float(x[self._h_x])) / (2.0 * d)
 
     def _init_coefficient_model(self) -> None:
         """Gauss-Markov pull of the coefficients toward their priors (full layout, ``tau > 0``)

@@ -73,22 +73,18 @@ class GeneratedSensor:
         raise NotImplementedError
 
     def observe(self, x: Arr, u: Arr, z: Arr, y_out: Arr, H_out: Arr) -> None:
-        """``y = z - h(x, u)`` and ``H`` (m, n_dx) from the generated code."""
-        self.model_at(x, u, self._zhat, H_out)
-        np.subtract(z, self._zhat, out=y_out)
-
-    def model_at(self, x: Arr, u: Arr, zhat: Arr, H_out: Arr) -> None:
-        """``h(x, u)`` and its Jacobian, the air density at ``x``'s height (its height
-        derivative in the down column: :meth:`VdmPlatform.density_column`)."""
-        pl = self.platform
+        """``y = z - h(x, u)`` and ``H`` (m, n_dx) from the generated code; a model of the
+        forces (``uses_density``) at the air density of ``x``'s height, with its height
+        derivative in the down column (:meth:`VdmPlatform.density_column`)."""
         if self.uses_density:
-            pl.set_density(x)
-        self._h(x, u, self._p, zhat)
+            self.platform.set_density(x)
+        self._h(x, u, self._p, self._zhat)
         self._H(x, u, self._p, H_out)
         if self.uses_density:
-            k = pl.density_column(self._h, x, u, self._zp, self._zm)
+            k = self.platform.density_column(self._h, x, u, self._zp, self._zm)
             if k != 0.0:
-                H_out[:, pl.down_dx] += k * self._zp
+                H_out[:, self.platform.down_dx] += k * self._zp
+        np.subtract(z, self._zhat, out=y_out)
 
     def check(self, msg: Any) -> None:
         """TypeError naming the sensor if ``msg`` is not its message type."""
