@@ -32,6 +32,18 @@ class Case:
     group: str = "paper-like flights"  # PAPER_GROUP
     notes: str = ""
     tags: dict[str, str] = field(default_factory=dict)
+    #: a JSBSim model of the ``jsbsim`` wheel's aircraft folder: the flight is simulated by
+    #: JSBSim (``--engine jsbsim``) instead of our own engine
+    jsbsim_model: str = ""
+
+
+def jsbsim_aircraft_dir() -> str | None:
+    """The aircraft folder shipped inside the ``jsbsim`` wheel, or None without the extra."""
+    try:
+        import jsbsim
+    except ImportError:
+        return None
+    return str(Path(jsbsim.get_default_root_dir()) / "aircraft")
 
 
 def _cli(argv: list[str]) -> int:
@@ -63,6 +75,12 @@ def run_case(
     if not flight.exists():
         flight.parent.mkdir(parents=True, exist_ok=True)
         argv = ["simulate", "--scenario", case.scenario, "--seed", str(seed), "-o", str(flight)]
+        if case.jsbsim_model:
+            aircraft = jsbsim_aircraft_dir()
+            if aircraft is None:
+                raise RuntimeError(f"{case.label} needs the jsbsim extra")
+            argv += ["--engine", "jsbsim", "--aircraft-dir", aircraft, "--model",
+                     case.jsbsim_model]  # fmt: skip
         if duration:
             argv += ["--duration", str(duration)]
         if _cli(argv + list(case.sim_args) + q) != 0:
@@ -165,8 +183,15 @@ def target_lines(results: list[tuple[Case, dict[str, Any]]]) -> list[str]:
     return rows
 
 
-def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -> str:
-    """The ``docs/results.md`` text: one table per group, cells ``RMS / max`` horizontal [m]."""
+def results_markdown(
+    results: list[tuple[Case, dict[str, Any]]],
+    command: str,
+    by_seed: dict[int, list[tuple[Case, dict[str, Any]]]] | None = None,
+    left_out: list[str] | None = None,
+) -> str:
+    """The ``docs/results.md`` text: the targets (the robust-VDM issue's over every seed of
+    ``by_seed``, default: ``results`` alone), one table per group of ``results``, cells
+    ``RMS / max`` horizontal [m]; ``left_out``: lines on cases not run."""
     cols = COLUMNS
     lines = [
         "# Results",
@@ -183,6 +208,17 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
     groups: dict[str, list[tuple[Case, dict[str, Any]]]] = {}
     for case, res in results:
         groups.setdefault(case.group, []).append((case, res))
+    seeds = by_seed if by_seed is not None else {0: results}
+    robust = robust_target_lines(seeds)
+    if robust:
+        lines += [
+            "## Targets (issue: A VDM estimator that never loses the aircraft, section 4), "
+            f"over seed(s) {', '.join(map(str, sorted(seeds)))}",
+            "",
+            *robust,
+            "",
+        ]
+    lines += [*(left_out or []), ""] if left_out else []
     targets = target_lines(results)
     if targets:
         lines += ["## Targets (issue: Evaluation and reports, section 4)", "", *targets, ""]
@@ -205,37 +241,49 @@ def results_markdown(results: list[tuple[Case, dict[str, Any]]], command: str) -
 #: methods of the seed-spread table
 SPREAD_COLUMNS = ("vdm", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor", "wind_hold")
 
+OutageKey = tuple[str, str, float, float]  # group, case label, start [s], duration [s]
+
+
+def outages_by_seed(
+    by_seed: dict[int, list[tuple[Case, dict[str, Any]]]],
+) -> dict[OutageKey, dict[int, dict[str, Any]]]:
+    """Every outage of every case, matched over the seeds by group, label and start time (a
+    seed lacking one is left out of it), in the cases' order."""
+    rows: dict[OutageKey, dict[int, dict[str, Any]]] = {}
+    for seed in sorted(by_seed):
+        for case, res in by_seed[seed]:
+            for o in res["outages"]:
+                rows.setdefault((case.group, case.label, o["start_s"], o["duration_s"]), {})[
+                    seed
+                ] = o
+    return rows
+
 
 def seed_spread_markdown(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) -> list[str]:
-    """The paper-like flights over several seeds: per outage and method the mean horizontal RMS
-    and its range over the seeds [m], then how often the VDM beat coasting and dead reckoning.
-    Outages are matched by case label and start time; a seed lacking one is left out of it."""
+    """Every case over several seeds: per outage and method the mean horizontal RMS and its
+    range over the seeds [m], then how often the VDM beat coasting and dead reckoning."""
     seeds = sorted(by_seed)
-    rows: dict[tuple[str, float, float], dict[int, dict[str, Any]]] = {}
-    for seed in seeds:
-        for case, res in by_seed[seed]:
-            if case.group != PAPER_GROUP:
-                continue
-            for o in res["outages"]:
-                rows.setdefault((case.label, o["start_s"], o["duration_s"]), {})[seed] = o
+    rows = outages_by_seed(by_seed)
     labels = " | ".join(METHOD_LABELS[c] for c in SPREAD_COLUMNS)
     lines = [
-        f"## Seed spread (paper-like flights, seeds {', '.join(map(str, seeds))})",
+        f"## Seed spread (seeds {', '.join(map(str, seeds))})",
         "",
         "Horizontal RMS over the outage [m], mean (min-max) over the seeds: each seed flies the",
         "same mission with other turbulence, sensor noise and clock draws.",
         "",
-        f"| case | outage | {labels} |",
-        "|---|---|" + "---:|" * len(SPREAD_COLUMNS),
+        f"| group | case | outage | {labels} |",
+        "|---|---|---|" + "---:|" * len(SPREAD_COLUMNS),
     ]
     wins_ins = wins_dr = n = 0
-    for (label, start, dur), per_seed in rows.items():
+    for (group, label, start, dur), per_seed in rows.items():
         cells = []
         for name in SPREAD_COLUMNS:
             v = [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
             cells.append(f"{np.mean(v):.0f} ({min(v):.0f}-{max(v):.0f})" if v else "-")
         lines.append(
-            f"| {label} | {start / 60:.0f}+{dur / 60:.0f} min | " + " | ".join(cells) + " |"
+            f"| {group} | {label} | {start / 60:.0f}+{dur / 60:.0f} min | "
+            + " | ".join(cells)
+            + " |"
         )
         for o in per_seed.values():
             vdm, ins, dr = _rms(o, "vdm"), _rms(o, "ins"), _rms(o, "dead_reckoning")
@@ -250,6 +298,86 @@ def seed_spread_markdown(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) 
             f"wind-relative dead reckoning in {wins_dr} of {n}.",
         ]
     return lines + [""]
+
+
+def _mean(per_seed: dict[int, dict[str, Any]], name: str) -> float | None:
+    v = [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
+    return float(np.mean(v)) if v else None
+
+
+#: the NEES per degree of freedom an honest filter's horizontal position has over an outage
+NEES_BAND = (0.3, 3.0)
+
+
+def robust_target_lines(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) -> list[str]:
+    """The accuracy targets of the issue "A VDM estimator that never loses the aircraft"
+    (section 4, and the NEES band of section 1) over every seed: met, or missed by how much.
+
+    Ratios to coasting are of the RMS means over the seeds (the issue: "mean over seeds"); the
+    dead-reckoning counts are over the paper-like outages of every seed (5 per seed: 12 of 15
+    over three seeds is 80 %)."""
+    rows = outages_by_seed(by_seed)
+    lines: list[str] = []
+    missed_full: list[str] = []
+    n_full = 0
+    dr_n = dr_ok = air_n = air_ok = air_div = 0
+    nees_n = nees_ok = 0
+    for (group, label, start, dur), per_seed in rows.items():
+        tag = f"{label} {start / 60:.0f}+{dur / 60:.0f} min"
+        vdm, ins, full = _mean(per_seed, "vdm"), _mean(per_seed, "ins"), _mean(per_seed, "vdm_full")
+        if vdm is not None and ins is not None and ins > 0:
+            need = 0.5 if dur >= 290 else 1.0
+            r = vdm / ins
+            lines.append(
+                f"- {tag}: VDM / coasting = {r:.2f} over {len(per_seed)} seed(s) "
+                f"(target <= {need:g}): {_verdict(r <= need)}"
+            )
+            if label == "wind 0":
+                lines.append(f"- calm air {tag}: VDM / coasting = {r:.2f} (target < 0.3): "
+                             f"{_verdict(r < 0.3)}")  # fmt: skip
+        if vdm is not None and full is not None and abs(full - vdm) > 1e-9:
+            n_full += 1
+            if vdm > 1.1 * full:
+                missed_full.append(f"{tag} {vdm / full - 1:+.0%}")
+        for o in per_seed.values():
+            m = o["methods"].get("vdm")
+            if m is not None and m.get("nees_pos_h") is not None:
+                nees_n += 1
+                nees_ok += NEES_BAND[0] <= m["nees_pos_h"] <= NEES_BAND[1]
+            if group != PAPER_GROUP:
+                continue
+            v, dr, air = _rms(o, "vdm"), _rms(o, "dead_reckoning"), _rms(o, "vdm_airspeed")
+            if v is not None and dr is not None:
+                dr_n += 1
+                dr_ok += v <= dr
+            if air is not None and dr is not None:
+                air_n += 1
+                air_ok += air < dr
+                air_div += bool(o["methods"]["vdm_airspeed"].get("diverged"))
+    if dr_n:
+        need_n = int(np.ceil(0.8 * dr_n))
+        lines.append(
+            f"- paper-like outages: VDM no worse than wind-relative dead reckoning on {dr_ok} of "
+            f"{dr_n} (target >= {need_n}): {_verdict(dr_ok >= need_n)}"
+        )
+    if air_n:
+        lines.append(
+            f"- paper-like outages: VDM + airspeed better than dead reckoning on {air_ok} of "
+            f"{air_n}, diverged on {air_div} (target: all, none): "
+            f"{_verdict(air_ok == air_n and air_div == 0)}"
+        )
+    if n_full:
+        lines.append(
+            f"- reduced state within 10 % of the full state on {n_full - len(missed_full)} of "
+            f"{n_full} outages: {_verdict(not missed_full)}"
+            + (f" ({'; '.join(missed_full)})" if missed_full else "")
+        )
+    if nees_n:
+        lines.append(
+            f"- VDM horizontal-position NEES per dof within {NEES_BAND[0]:g}-{NEES_BAND[1]:g} on "
+            f"{nees_ok} of {nees_n} outage runs: {_verdict(nees_ok == nees_n)}"
+        )
+    return lines
 
 
 PAPER_GROUP = "paper-like flights"
@@ -288,6 +416,22 @@ SENSITIVITY_CASES = (
     Case("MEMS IMU", "rtf15", ("--imu", "mems"), _FAST, group=_S),
     Case("GNSS latency 300 ms", "rtf15", ("--gnss-latency-ms", "300:300"), _FAST, group=_S),
 )
+THIRD_PARTY_GROUP = "third-party flight dynamics (JSBSim)"
+#: Flights of physics this project did not write (issue "Flights of physics we did not write"):
+#: models that ship inside the ``jsbsim`` wheel, flown by our autopilot through our missions.
+THIRD_PARTY_CASES = (
+    Case(
+        "JSBSim c172p",
+        "rtf15",
+        ("--duration", "900"),
+        ("--methods", "vdm,vdm_airspeed,ins,dead_reckoning"),
+        config="jsbsim_c172p",
+        group=THIRD_PARTY_GROUP,
+        notes="the jsbsim wheel's Cessna 172P flying the rtf15 mission for 900 s, navigated with "
+        "the a-priori coefficients of configs/jsbsim_c172p.yaml (Aerosonde-derived)",
+        jsbsim_model="c172p",
+    ),
+)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -297,41 +441,56 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--duration", type=float, default=None, help="shorten every flight (s)")
     p.add_argument("--only", nargs="*", default=None, help="case labels to run")
-    p.add_argument("--no-sensitivity", action="store_true", help="paper-like flights only")
+    p.add_argument("--no-sensitivity", action="store_true", help="no sensitivity study")
+    p.add_argument(
+        "--no-third-party", action="store_true", help="no JSBSim flights (needs the jsbsim extra)"
+    )
     p.add_argument("--reuse", action="store_true", help="reuse evaluations already in --work")
     p.add_argument(
         "--seeds",
         default="",
-        help="extra seeds for the paper-like flights (e.g. 1,2): adds a seed-spread table "
-        "(flights and solutions in WORK/seed<N>/)",
+        help="extra seeds for every selected case (e.g. 1,2): the targets are then judged over "
+        "all seeds and a seed-spread table is added (flights and solutions in WORK/seed<N>/)",
     )
     add_quiet_argument(p)
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
+def select_cases(args: argparse.Namespace) -> tuple[list[Case], list[str]]:
+    """The cases ``args`` selects, and notes on those left out and why."""
     cases = list(PAPER_CASES) + ([] if args.no_sensitivity else list(SENSITIVITY_CASES))
+    notes: list[str] = []
+    if not args.no_third_party:
+        if jsbsim_aircraft_dir() is None:
+            notes.append(
+                f"- {THIRD_PARTY_GROUP}: not run, the `jsbsim` extra is not installed "
+                "(`pip install -e '.[jsbsim]'`)"
+            )
+        else:
+            cases += list(THIRD_PARTY_CASES)
     if args.only:
         cases = [c for c in cases if c.label in args.only]
+    return cases, notes
+
+
+def run(args: argparse.Namespace) -> int:
+    cases, left_out = select_cases(args)
+    for line in left_out:
+        print(line)
     work = Path(args.work)
-    results = []
-    for case in cases:
-        print(f"== {case.label}")
-        results.append((case, run_case(case, work, args.seed, args.duration, args.reuse,
-                                       args.quiet)))  # fmt: skip
     extra = [int(v) for v in str(args.seeds).split(",") if v.strip()]
-    by_seed = {args.seed: results}
-    for seed in extra:
-        paper = [c for c in cases if c.group == PAPER_GROUP]
+    by_seed: dict[int, list[tuple[Case, dict[str, Any]]]] = {}
+    for seed in [args.seed, *extra]:
+        folder = work if seed == args.seed else work / f"seed{seed}"
         by_seed[seed] = []
-        for case in paper:
-            print(f"== {case.label} (seed {seed})")
-            res = run_case(case, work / f"seed{seed}", seed, args.duration, args.reuse,
-                           args.quiet)  # fmt: skip
+        for case in cases:
+            print(f"== {case.label}" + ("" if seed == args.seed else f" (seed {seed})"))
+            res = run_case(case, folder, seed, args.duration, args.reuse, args.quiet)
             by_seed[seed].append((case, res))
+    results = by_seed[args.seed]
     command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
     command += f" --seeds {','.join(map(str, extra))}" if extra else ""
-    text = results_markdown(results, command)
+    text = results_markdown(results, command, by_seed, left_out)
     if extra:
         text += "\n" + "\n".join(seed_spread_markdown(by_seed))
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

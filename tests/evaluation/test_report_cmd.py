@@ -2,9 +2,21 @@
 
 from __future__ import annotations
 
+import argparse
+import json
+from pathlib import Path
 from typing import Any
 
-from vdm_estimator.report_cmd import PAPER_CASES, SENSITIVITY_CASES, results_markdown
+import pytest
+
+from vdm_estimator import report_cmd
+from vdm_estimator.report_cmd import (
+    PAPER_CASES,
+    SENSITIVITY_CASES,
+    THIRD_PARTY_CASES,
+    results_markdown,
+    robust_target_lines,
+)
 
 
 def _m(rms: float) -> dict[str, Any]:
@@ -72,8 +84,86 @@ def test_seed_spread_table_means_ranges_and_counts() -> None:
     s2 = [(PAPER_CASES[1], _result(480.0, vdm=200.0, ins=700.0, dead_reckoning=100.0)),
           (SENSITIVITY_CASES[0], _result(480.0, vdm=1.0, ins=1.0, dead_reckoning=1.0))]  # fmt: skip
     text = "\n".join(seed_spread_markdown({0: s0, 1: s1, 2: s2}))
-    assert "## Seed spread (paper-like flights, seeds 0, 1, 2)" in text
-    assert "| rtf15 | 6+8 min | 200 (100-300) | - | 600 (200-900) | 167 (100-250) | - | - |" in text
-    assert "coef error" not in text  # sensitivity cases are not in the spread
-    assert "better than inertial coasting in 2 of 3 outages" in text
-    assert "no worse than wind-relative dead reckoning in 1 of 3" in text
+    assert "## Seed spread (seeds 0, 1, 2)" in text
+    row = "| paper-like flights | rtf15 | 6+8 min | 200 (100-300) | - | 600 (200-900) |"
+    assert row + " 167 (100-250) | - | - |" in text
+    # a case run on one seed only has its own row, its range of one value
+    assert "| sensitivity (base: rtf15) | coef error 30% | 6+8 min | 1 (1-1) |" in text
+    assert "better than inertial coasting in 2 of 4 outages" in text
+    assert "no worse than wind-relative dead reckoning in 2 of 4" in text
+
+
+def _nees(res: dict[str, Any], method: str, value: float) -> dict[str, Any]:
+    res["outages"][0]["methods"][method]["nees_pos_h"] = value
+    return res
+
+
+def test_robust_targets_are_judged_on_means_over_seeds() -> None:
+    rtf15, rtf14 = PAPER_CASES[1], PAPER_CASES[0]
+    calm = next(c for c in SENSITIVITY_CASES if c.label == "wind 0")
+    by_seed = {
+        0: [
+            (rtf15, _nees(_result(480.0, vdm=100.0, vdm_full=95.0, ins=900.0,
+                                  dead_reckoning=150.0, vdm_airspeed=90.0), "vdm", 2.0)),
+            (rtf14, _result(120.0, vdm=90.0, ins=80.0, dead_reckoning=50.0)),
+            (calm, _result(480.0, vdm=50.0, ins=100.0)),
+        ],
+        1: [
+            (rtf15, _nees(_result(480.0, vdm=300.0, vdm_full=200.0, ins=500.0,
+                                  dead_reckoning=250.0, vdm_airspeed=260.0), "vdm", 5.0)),
+            (rtf14, _result(120.0, vdm=70.0, ins=80.0, dead_reckoning=100.0)),
+        ],
+    }  # fmt: skip
+    text = "\n".join(robust_target_lines(by_seed))
+    # rtf15: mean VDM 200 against mean coasting 700 over two seeds: 0.29 <= 0.5
+    assert "- rtf15 6+8 min: VDM / coasting = 0.29 over 2 seed(s) (target <= 0.5): met" in text
+    # rtf14's 2-minute outage: mean 80 against 80: no worse, the 1.0 target of short outages
+    assert "- rtf14 6+2 min: VDM / coasting = 1.00 over 2 seed(s) (target <= 1): met" in text
+    assert "- calm air wind 0 6+8 min: VDM / coasting = 0.50 (target < 0.3): missed" in text
+    # dead reckoning: rtf15 s0 (100 <= 150), rtf14 s1 (70 <= 100); calm air is not paper-like
+    assert "no worse than wind-relative dead reckoning on 2 of 4 (target >= 4): missed" in text
+    assert "VDM + airspeed better than dead reckoning on 1 of 2, diverged on 0" in text
+    # reduced vs full on the seed means: 200 against 147.5 (+36 %)
+    assert "reduced state within 10 % of the full state on 0 of 1 outages: missed" in text
+    assert "rtf15 6+8 min +36%" in text
+    assert "NEES per dof within 0.3-3 on 1 of 2 outage runs: missed" in text
+
+
+def test_third_party_cases_simulate_with_jsbsim(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The report's JSBSim case runs ``simulate --engine jsbsim`` on the wheel's aircraft with the
+    case's model and navigates with its platform config (the commands are recorded, not run:
+    a real JSBSim flight of the report is 900 s)."""
+    pytest.importorskip("jsbsim", reason="the jsbsim extra is not installed")
+    calls: list[list[str]] = []
+
+    def cli(argv: list[str]) -> int:
+        calls.append(argv)
+        if argv[0] == "evaluate":
+            res = Path(argv[argv.index("--json") + 1])
+            res.parent.mkdir(parents=True, exist_ok=True)
+            res.write_text(json.dumps({"outages": []}))
+        return 0
+
+    monkeypatch.setattr(report_cmd, "_cli", cli)
+    case = THIRD_PARTY_CASES[0]
+    report_cmd.run_case(case, tmp_path, 1, None, quiet=True)
+    sim, nav, _ = calls
+    aircraft = report_cmd.jsbsim_aircraft_dir()
+    assert aircraft is not None and (Path(aircraft) / "c172p" / "c172p.xml").exists()
+    assert sim[sim.index("--engine") + 1] == "jsbsim"
+    assert sim[sim.index("--aircraft-dir") + 1] == aircraft
+    assert sim[sim.index("--model") + 1] == "c172p"
+    assert sim[sim.index("--seed") + 1] == "1"
+    assert nav[nav.index("--config") + 1] == "jsbsim_c172p"
+
+
+def test_third_party_cases_left_out_with_a_reason_without_jsbsim(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    args = argparse.Namespace(no_sensitivity=True, no_third_party=False, only=None)
+    monkeypatch.setattr(report_cmd, "jsbsim_aircraft_dir", lambda: None)
+    cases, notes = report_cmd.select_cases(args)
+    assert cases == list(PAPER_CASES)
+    assert len(notes) == 1 and "jsbsim" in notes[0] and "not installed" in notes[0]
