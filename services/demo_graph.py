@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from services.gcs_bridge.serve_address import ServeAddress
 from services.up import Graph, GraphOptions, qgc_extra
 from services.vdm.service import NAV_VDM_REPLAY
 from shared import keys
@@ -167,9 +168,11 @@ def run_graph_demo(
     dead_reckoning: bool = True,
     qgc: str | None = None,
     nice: int = 0,
+    rerun_serve: ServeAddress | None = None,
 ) -> dict[str, Any]:
     """Run the graph on ``flight`` at ``speed`` x real time, inject an outage of ``outage_s``
-    flight seconds at ``outage_at_s`` after the flight's start, collect the solutions.
+    flight seconds at ``outage_at_s`` after the flight's start, collect the solutions; with
+    ``rerun_serve`` the GCS bridge also serves the live view there.
 
     Returns paths ``rrd``, ``solution``, ``record`` and ``codes`` (exit codes), ``latency_ms``
     (per-epoch arrival latency array), ``collector`` (the :class:`NavCollector`)."""
@@ -177,7 +180,7 @@ def run_graph_demo(
 
     info = read_flight(flight).info
     o = GraphOptions(Path(flight), Path(out_dir), speed, port, cc=cc, giinav_every=giinav_every,
-                     extra=qgc_extra(qgc), nice=nice)  # fmt: skip
+                     extra=qgc_extra(qgc), nice=nice, rerun_serve=rerun_serve)  # fmt: skip
     stop = threading.Event()
     with Graph(o) as g:
         assert g.session is None

@@ -1,15 +1,15 @@
 """``vdmnav up``: the whole service graph on this machine, on loopback.
 
-Starts, as subprocesses, the onboard router, then the recorder, GCS bridge (writing an
-``.rrd``), time sync, GiiNav and the VDM estimator connected to it; waits
-for their liveliness tokens; then ingest replaying a flight or flying the live simulator
+Starts, as subprocesses, the onboard router, then the recorder, GCS bridge (writing an ``.rrd``;
+with ``--rerun-serve [HOST:]PORT`` also serving the live view there: the address is checked and
+the viewer command printed first), time sync, GiiNav and the VDM estimator connected to it;
+waits for their liveliness tokens; then ingest replaying a flight or flying the live simulator
 (``--sim SCENARIO``) at ``--speed``. While it runs, a child that dies is restarted with
-back-off, and one that keeps dying fails ``up`` (``services.supervise``; ingest, whose end is the
-replay's, is not restarted: a non-zero exit of it fails ``up``). ``--no-record`` starts no
-recorder. Ctrl-C / SIGTERM
-stops everything (SIGTERM to each, in reverse start order, router last). With
-``--exit-after-replay`` it stops by itself once the replay is over and the estimators have
-drained their inboxes.
+back-off, and one that keeps dying fails ``up`` (``services.supervise``; ingest, whose end is
+the replay's, is not restarted: a non-zero exit of it fails ``up``). ``--no-record`` starts no
+recorder. Ctrl-C / SIGTERM stops everything (SIGTERM to each, in reverse start order, router
+last). With ``--exit-after-replay`` it stops by itself once the replay is over and the
+estimators have drained their inboxes.
 
 Security as deployed (default): the router runs ``deploy/zenoh/onboard-router.json5`` (mutual
 TLS, access control by certificate name) with its onboard listener on ``tls/127.0.0.1:<port>``
@@ -37,6 +37,7 @@ from typing import Any
 
 import zenoh
 
+from services.gcs_bridge.serve_address import ServeAddress, add_rerun_serve, announce
 from services.supervise import GiveUp, RestartBook, RestartPolicy
 from shared import keys
 from shared.messages import Status, decode
@@ -78,6 +79,7 @@ class GraphOptions:
     certs: Path | None = None  # certificate directory (None: out_dir / "certs")
     ground_port: int = 0  # the router's ground-link port (0: a free one)
     recorder: bool = True  # start the recorder (``--no-record``: not)
+    rerun_serve: ServeAddress | None = None  # where the GCS bridge serves the live view
     restart: RestartPolicy = field(default_factory=RestartPolicy)
 
     def __post_init__(self) -> None:
@@ -181,7 +183,8 @@ def commands(o: GraphOptions) -> list[tuple[str, list[str]]]:
     out = [("router", [py, "-m", "services.router", *router, *veh])]
     if o.recorder:
         out.append(svc("recorder", "-o", str(o.record)))
-    out.append(svc("gcs_bridge", "--rrd", str(o.rrd)))
+    serve = [] if o.rerun_serve is None else ["--serve", str(o.rerun_serve)]
+    out.append(svc("gcs_bridge", "--rrd", str(o.rrd), *serve))
     if o.cc == "sync":
         out.append(svc("time_sync"))
     out.append(svc("giinav", "--platform", o.platform, "--publish-every", str(o.giinav_every)))
@@ -418,6 +421,7 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--qgc", metavar="URL",
                    help="the GCS bridge also speaks MAVLink to QGroundControl at URL "
                         "(pymavlink URL, e.g. udpout:127.0.0.1:14550)")  # fmt: skip
+    add_rerun_serve(p)
     p.set_defaults(func=run)
 
 
@@ -432,8 +436,10 @@ def run(args: argparse.Namespace) -> int:
                          args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
                          sim=args.sim, seed=args.seed, duration_s=args.duration,
                          tls=not args.no_tls, certs=args.certs,
-                         recorder=not args.no_record, extra=qgc_extra(args.qgc))  # fmt: skip
-    except (ValueError, KeyError) as exc:
+                         recorder=not args.no_record, extra=qgc_extra(args.qgc),
+                         rerun_serve=args.rerun_serve)  # fmt: skip
+        announce(o.rerun_serve, "up")
+    except (ValueError, KeyError, OSError) as exc:
         print(f"vdmnav up: {exc}", file=sys.stderr)
         return 2
     with Graph(o) as g:

@@ -35,6 +35,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--qgc", metavar="URL", help="the graph's GCS bridge also speaks MAVLink to QGC at URL"
     )
+    from services.gcs_bridge.serve_address import add_rerun_serve
+
+    add_rerun_serve(p)
     p.set_defaults(func=run)
 
 
@@ -42,6 +45,17 @@ def run(args: argparse.Namespace) -> int:
     from vdm_estimator.cli import main
     from vdm_estimator.sim.scenarios import get_scenario
 
+    if args.rerun_serve is not None:
+        if args.offline:
+            print("vdmnav demo: --rerun-serve serves the graph's GCS bridge: not with --offline")
+            return 2
+        from services.gcs_bridge.serve_address import announce
+
+        try:
+            announce(args.rerun_serve, "demo")  # before the simulation: fail early
+        except OSError as exc:
+            print(f"vdmnav demo: {exc}")
+            return 2
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scenario = get_scenario(args.scenario)
@@ -76,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"service graph at {args.speed:g}x ({prio}), outage {dur_s:.0f} s injected at "
               f"{start_s:.0f} s")  # fmt: skip
         res = run_graph_demo(flight, out / "graph", args.speed, start_s, dur_s, qgc=args.qgc,
-                             nice=nice)  # fmt: skip
+                             nice=nice, rerun_serve=args.rerun_serve)  # fmt: skip
         sol = Path(res["solution"])
         bad = {k: c for k, c in res["codes"].items() if c != 0}
         if bad:

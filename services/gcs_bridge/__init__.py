@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from services.gcs_bridge.serve_address import serve_address_arg
 from shared.service import add_service_parser, main_of
 
 NAME = "gcs_bridge"
@@ -13,7 +14,16 @@ NAME = "gcs_bridge"
 def build_parser(p: argparse.ArgumentParser) -> None:
     """GCS-bridge arguments."""
     p.add_argument("--rrd", help="save the rerun recording to this .rrd file")
-    p.add_argument("--serve-port", dest="serve_port", type=int, help="serve rerun gRPC on a port")
+    p.add_argument(
+        "--serve",
+        metavar="[HOST:]PORT",
+        type=serve_address_arg,
+        help="serve the live rerun view (gRPC) on this address, default host 127.0.0.1 "
+        "(viewer: rerun --connect rerun+http://HOST:PORT/proxy)",
+    )
+    p.add_argument(
+        "--serve-port", dest="serve_port", type=int, help="same as --serve 127.0.0.1:PORT"
+    )
     p.add_argument("--web", action="store_true", default=None, help="also serve the web viewer")
     p.add_argument("--frame", choices=("ned", "enu"), help="local frame (default ned)")
     p.add_argument(

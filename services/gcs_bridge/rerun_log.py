@@ -1,6 +1,14 @@
 """Rerun output of the GCS bridge: a saved ``.rrd`` and/or a served viewer, with a blueprint.
 
-Entities (timeline ``flight_time``, seconds since the first reference sample)::
+Time base: every entity is logged on the timeline ``gps_time``, a rerun *duration* timeline
+whose value is the sample's own stamp ``t_ns`` (GPS time, integer ns: ``docs/conventions.md``)
+exactly, as ``np.timedelta64(t_ns, "ns")``. It is the flight's clock, not the bridge's, so every
+bridge (two at once, one started late, one restarted) puts the same sample, outage start and
+end at the same time. (A duration, not a rerun timestamp: rerun reads a timestamp as UTC since
+1970, which GPS time is not; the flight logs count it from 1980-01-06.) Read back from an
+``.rrd``, the ``gps_time`` column is Arrow ``duration[ns]``: cast it to int64 for the stamp.
+
+Entities::
 
     world                      view coordinates (NED: FRD-like right-handed z down; ENU: z up)
     world/<source>             Points3D, one per solution (the blueprint shows all up to the cursor)
@@ -10,7 +18,8 @@ Entities (timeline ``flight_time``, seconds since the first reference sample)::
                                stop command, or the end of a timed outage)
     status/vdm/coasting        Scalars: the VDM's coasting flag, at each change
 
-Sources: ``reference``, ``gnss``, ``giinav``, ``vdm``.
+Sources: ``reference``, ``gnss``, ``giinav``, ``vdm``. Serving: see
+:mod:`services.gcs_bridge.serve_address`.
 """
 
 from __future__ import annotations
@@ -22,13 +31,15 @@ import numpy.typing as npt
 import rerun as rr
 import rerun.blueprint as rrb
 
+from services.gcs_bridge.serve_address import ServeAddress
+
 COLORS = {
     "reference": (200, 200, 200),
     "gnss": (255, 200, 0),
     "giinav": (80, 160, 255),
     "vdm": (255, 60, 60),
 }
-TIMELINE = "flight_time"
+TIMELINE = "gps_time"  # duration timeline: the samples' GPS stamp [ns] (module docstring)
 
 
 def blueprint() -> rrb.Blueprint:
@@ -55,26 +66,31 @@ def blueprint() -> rrb.Blueprint:
 
 
 class RerunLog:
-    """One recording stream with a file sink and/or a gRPC server sink."""
+    """One recording stream with a file sink and/or a gRPC server sink listening on ``serve``
+    (exactly that address: :mod:`services.gcs_bridge.serve_address`)."""
 
     def __init__(
         self,
         rrd: str | Path | None,
-        serve_port: int | None = None,
+        serve: ServeAddress | None = None,
         frame: str = "ned",
         recording_id: str | None = None,
     ) -> None:
-        if rrd is None and serve_port is None:
-            raise ValueError("gcs_bridge: give an .rrd path and/or a serve port")
+        if rrd is None and serve is None:
+            raise ValueError("gcs_bridge: give an .rrd path and/or an address to serve on")
         self.rec = rr.RecordingStream("vdmnav", recording_id=recording_id)
         sinks: list[rr.FileSink | rr.GrpcServerSink] = []
         if rrd is not None:
             sinks.append(rr.FileSink(str(rrd)))
-        self.server: rr.GrpcServerSink | None = None
-        if serve_port is not None:
-            self.server = rr.GrpcServerSink("127.0.0.1", serve_port)
+        self.serve = serve
+        self.server = rr.GrpcServerSink(serve.host, serve.port) if serve is not None else None
+        if self.server is not None:
             sinks.append(self.server)
-        self.rec.set_sinks(*sinks, default_blueprint=blueprint())
+        try:  # the sinks open here: the file is created, the server listens
+            self.rec.set_sinks(*sinks, default_blueprint=blueprint())
+        except RuntimeError as exc:  # e.g. "Failed to listen: Address already in use ..."
+            what = [f"recording {rrd}"] * (rrd is not None) + [f"serving on {serve}"] * bool(serve)
+            raise OSError(f"rerun ({', '.join(what)}): {exc}") from exc
         coords = (
             rr.ViewCoordinates.RIGHT_HAND_Z_DOWN
             if frame == "ned"
@@ -88,23 +104,24 @@ class RerunLog:
 
     @property
     def uri(self) -> str | None:
-        """URI a viewer connects to (``rerun <uri>``) when serving."""
-        return self.server.uri if self.server is not None else None
+        """URL a viewer connects to (``rerun --connect URL``) when serving. (Not the SDK's
+        ``GrpcServerSink.uri``: that one names ``0.0.0.0`` and leaves IPv6 unbracketed.)"""
+        return self.serve.url if self.serve is not None else None
 
-    def _time(self, t_s: float) -> None:
-        self.rec.set_time(TIMELINE, duration=t_s)
+    def _time(self, t_ns: int) -> None:
+        self.rec.set_time(TIMELINE, duration=np.timedelta64(int(t_ns), "ns"))
 
-    def position(self, source: str, t_s: float, p: npt.NDArray[np.float64]) -> None:
-        """One trajectory point [m] in the display frame."""
-        self._time(t_s)
+    def position(self, source: str, t_ns: int, p: npt.NDArray[np.float64]) -> None:
+        """One trajectory point [m] in the display frame at GPS time ``t_ns``."""
+        self._time(t_ns)
         self.rec.log(
             f"world/{source}",
             rr.Points3D([p], colors=[COLORS.get(source, (255, 255, 255))], radii=[0.8]),
         )
 
-    def scalar(self, path: str, t_s: float, value: float) -> None:
-        """One time-series value."""
-        self._time(t_s)
+    def scalar(self, path: str, t_ns: int, value: float) -> None:
+        """One time-series value at GPS time ``t_ns``."""
+        self._time(t_ns)
         self.rec.log(path, rr.Scalars([value]))
 
     def close(self) -> None:

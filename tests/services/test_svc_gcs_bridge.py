@@ -1,12 +1,14 @@
-"""GCS bridge as a subprocess: solutions and reference in, a real .rrd read back with RrdReader."""
+"""GCS bridge as a subprocess: solutions and reference in, a real .rrd read back with RrdReader.
+Every entity is on timeline ``gps_time`` = the sample's GPS stamp [ns] (Arrow duration[ns])."""
 
 from __future__ import annotations
 
-from datetime import timedelta
+import dataclasses
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import pytest
 import zenoh
 from rerun.chunk import RrdReader
@@ -55,7 +57,7 @@ def test_bridge_writes_rrd(session: zenoh.Session, router_endpoint: str, tmp_pat
     assert rc == 0, err
     rows: dict[str, int] = {}
     values: dict[str, list[float]] = {}
-    vdm_points: list[tuple[timedelta, list[float]]] = []
+    vdm_points: list[tuple[int, list[float]]] = []
     for chunk in RrdReader(rrd).stream():
         rows[chunk.entity_path] = rows.get(chunk.entity_path, 0) + chunk.num_rows
         batch = chunk.to_record_batch()
@@ -63,10 +65,12 @@ def test_bridge_writes_rrd(session: zenoh.Session, router_endpoint: str, tmp_pat
             col = batch.column("Scalars:scalars").to_pylist()
             values.setdefault(chunk.entity_path, []).extend(v[0] for v in col)
         if chunk.entity_path == "/world/vdm":
-            times = batch.column("flight_time").to_pylist()
+            times = gps_ns(batch)
             pts = [p[0] for p in batch.column("Points3D:positions").to_pylist()]
             vdm_points.extend(zip(times, pts, strict=True))
-    pos = np.array([p for _, p in sorted(vdm_points, key=lambda tp: tp[0])])  # by flight_time
+    vdm_points.sort(key=lambda tp: tp[0])  # by GPS time
+    assert [t for t, _ in vdm_points] == [T0 + i * 100_000_000 for i in range(N)]  # the stamps
+    pos = np.array([p for _, p in vdm_points])
     # ENU about the first reference sample: E = 0, N = 2 i + 3, U = 0
     assert np.allclose(pos[:, 0], 0.0, atol=0.01) and np.allclose(pos[:, 2], 0.0, atol=0.01)
     assert np.allclose(pos[:, 1], 2.0 * np.arange(N) + 3.0, atol=0.01)
@@ -79,14 +83,21 @@ def test_bridge_writes_rrd(session: zenoh.Session, router_endpoint: str, tmp_pat
     assert len(RrdReader(rrd).blueprints()) == 1
 
 
-def scalars(rrd: Path) -> dict[str, list[tuple[float, float]]]:
-    """(flight time [s], value) of every Scalars entity of a recording, by time."""
-    out: dict[str, list[tuple[float, float]]] = {}
+def gps_ns(batch: pa.RecordBatch) -> list[int]:
+    """The ``gps_time`` column of a chunk's rows as integer GPS ns."""
+    col = batch.column("gps_time")
+    assert col.type == pa.duration("ns"), col.type
+    return [int(t) for t in col.cast(pa.int64()).to_pylist()]
+
+
+def scalars(rrd: Path) -> dict[str, list[tuple[int, float]]]:
+    """(GPS time [ns], value) of every Scalars entity of a recording, by time."""
+    out: dict[str, list[tuple[int, float]]] = {}
     for chunk in RrdReader(rrd).stream():
         batch = chunk.to_record_batch()
         if "Scalars:scalars" not in batch.schema.names:
             continue
-        times = [t.total_seconds() for t in batch.column("flight_time").to_pylist()]
+        times = gps_ns(batch)
         vals = [v[0] for v in batch.column("Scalars:scalars").to_pylist()]
         out.setdefault(chunk.entity_path, []).extend(zip(times, vals, strict=True))
     return {k: sorted(v) for k, v in out.items()}
@@ -97,8 +108,6 @@ def test_outage_start_and_end_are_logged(
 ) -> None:
     """A timed outage logs 1 at its start and 0 at its end once the flight passes it; a stop
     command logs 0 at once; the VDM's coasting flag is logged at each change."""
-    import dataclasses
-
     from services.gcs_bridge.rerun_log import RerunLog
     from services.gcs_bridge.service import GcsBridge
     from shared.messages import GnssOutageCommand
@@ -126,6 +135,69 @@ def test_outage_start_and_end_are_logged(
             put(keys.NAV_VDM, sol)
     out.close()
     got = scalars(rrd)
-    outage = [(round(t, 3), v) for t, v in got["/status/outage"]]
+    outage = [((t - T0) / s, v) for t, v in got["/status/outage"]]
     assert outage == [(1.0, 1.0), (3.0, 0.0), (4.9, 1.0), (5.9, 0.0)]
-    assert got["/status/vdm/coasting"] == [(pytest.approx(1.2), 1.0), (pytest.approx(3.3), 0.0)]
+    flags = [((t - T0) / s, v) for t, v in got["/status/vdm/coasting"]]
+    assert flags == [(pytest.approx(1.2), 1.0), (pytest.approx(3.3), 0.0)]
+
+
+def _replay(step: int = 10**7, seconds: float = 9.0) -> list[tuple[str, Any]]:
+    """A flight as (key suffix, message): VDM at 100 Hz with a horizontal error of
+    ``3 + (k % 7) / 10`` m (the value names the sample), reference at 10 Hz, an outage command
+    (from GPS time T0 + 5 s for 2 s) put at 3 s, the VDM coasting from 5 s to 7 s."""
+    from shared.messages import GnssOutageCommand
+
+    out: list[tuple[str, Any]] = []
+    for k in range(round(seconds * 1e9 / step) + 1):
+        t = T0 + k * step
+        if k * step == 3 * 10**9:
+            out.append(
+                (keys.CMD_GNSS_OUTAGE, GnssOutageCommand(t, "cli", True, 2.0, T0 + 5 * 10**9))
+            )
+        if k % 10 == 0:
+            out.append((keys.REFERENCE_TRUTH, ref(t, [0.2 * k, 0.0, -50.0])))
+        sol = nav(t, [0.2 * k + 3.0 + (k % 7) / 10, 0.0, -50.0], "vdm")
+        coasting = 5 * 10**9 <= k * step < 7 * 10**9
+        out.append((keys.NAV_VDM, dataclasses.replace(sol, coasting=coasting)))
+    return out
+
+
+def _bridge_rrd(
+    session: zenoh.Session, settings: ZenohSettings, rrd: Path, msgs: list[tuple[str, Any]]
+) -> None:
+    """One bridge (10 Hz per source) fed ``msgs`` in order, its recording closed."""
+    from services.gcs_bridge.rerun_log import RerunLog
+    from services.gcs_bridge.service import GcsBridge
+    from shared.service import ServiceConfig
+
+    out = RerunLog(rrd)
+    with GcsBridge(session, ServiceConfig(name="gcs_bridge", zenoh=settings), out) as br:
+        for suffix, msg in msgs:
+            br.handle(keys.key(suffix), encode(msg))
+    out.close()
+
+
+def test_bridges_started_apart_share_the_flight_time_base(
+    session: zenoh.Session, client_settings: ZenohSettings, tmp_path: Path
+) -> None:
+    """Two bridges on the same flight, one from its start, one joining 2.37 s late (its first
+    reference then is at 2.4 s): the outage start and end, the coasting changes and the same
+    VDM samples (with the same errors) are at the same GPS time in both recordings."""
+    msgs = _replay()
+    late_from = next(i for i, (_, m) in enumerate(msgs) if m.t_ns == T0 + 2_370_000_000)
+    early, late = tmp_path / "early.rrd", tmp_path / "late.rrd"
+    _bridge_rrd(session, client_settings, early, msgs)
+    _bridge_rrd(session, client_settings, late, msgs[late_from:])
+    a, b = scalars(early), scalars(late)
+    s = 10**9
+    assert a["/status/outage"] == b["/status/outage"] == [(T0 + 5 * s, 1.0), (T0 + 7 * s, 0.0)]
+    assert a["/status/vdm/coasting"] == b["/status/vdm/coasting"]
+    assert [t for t, _ in b["/status/vdm/coasting"]] == [T0 + 5 * s, T0 + 7 * s]
+    err_a, err_b = dict(a["/error/vdm/horizontal"]), dict(b["/error/vdm/horizontal"])
+    # 10 Hz slots of GPS time: both keep the samples on the 100 ms grid from 2.4 s on (the late
+    # one's 2.37-2.39 s came before its first reference: unmatched, not logged)
+    assert sorted(err_b) == [T0 + k * s // 10 for k in range(24, 91)]
+    assert sorted(err_a) == [T0 + k * s // 10 for k in range(91)]
+    for t, e in err_b.items():
+        k = (t - T0) // 10**7
+        assert e == pytest.approx(err_a[t], abs=1e-6) == pytest.approx(3 + (k % 7) / 10, abs=1e-3)
