@@ -37,6 +37,7 @@ import zenoh
 
 from shared import keys
 from shared.errors import run_guarded
+from shared.gpstime import gps_now_ns as gps_now_ns  # re-exported: status and command stamps
 from shared.limits import BAD_ACTUATORS, BAD_SIGMA, OUT_OF_RANGE, SampleLimits, check
 from shared.messages import Message, MessageError, Status
 from shared.sd_notify import Notifier
@@ -56,7 +57,6 @@ from shared.zenoh_session import (
 
 log = logging.getLogger(__name__)
 
-GPS_MINUS_UTC_S = 18  # leap seconds since 1980 (valid since 2017)
 STATUS_PERIOD_S = 1.0
 INBOX_SIZE = 100_000
 MAX_BATCH = 200  # items between two flushes at most (see Service.spin)
@@ -70,11 +70,6 @@ STAMPED_KINDS = frozenset({"imu", "gnss_pos", "gnss_vel", "baro", "airspeed", "r
 #: reasons a payload is rejected (each a status counter; ``rejected`` is their sum)
 MALFORMED, WRONG_KIND, OVERSIZE = "malformed", "wrong_kind", "oversize"
 REJECT_REASONS = (MALFORMED, WRONG_KIND, OVERSIZE, FUTURE, OUT_OF_RANGE, BAD_SIGMA, BAD_ACTUATORS)
-
-
-def gps_now_ns() -> int:
-    """Host clock as GPS time [ns] (UTC + leap seconds); used for status stamps only."""
-    return time.time_ns() + GPS_MINUS_UTC_S * 1_000_000_000
 
 
 def alive_key(service: str, vehicle: str = keys.DEFAULT_VEHICLE) -> str:

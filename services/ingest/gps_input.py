@@ -11,7 +11,8 @@ height: the project has no geoid model, so an autopilot reading it as AMSL is of
 height, ``docs/conventions.md``); ``vn``/``ve``/``vd`` [m/s]; ``horiz_accuracy`` = hypot of
 the north/east 1-sigma, ``vert_accuracy`` the down 1-sigma [m], ``speed_accuracy`` the largest
 velocity 1-sigma [m/s]; ``hdop``/``vdop`` the same accuracies (a 1-m range error); GPS week and
-milliseconds of the week from the solution's GPS time, ``time_usec`` its UTC (UNIX) time;
+milliseconds of the week from the solution's GPS time (counted from 1980-01-06), ``time_usec``
+its UTC as UNIX time [us] (:mod:`shared.gpstime`);
 ``fix_type`` 3 (3D) while the VDM is healthy, 0 (no fix) when its health flags are up, so the
 autopilot stops using it; ``satellites_visible`` a nominal count (autopilots refuse fixes with
 few satellites; the VDM has none); ``yaw`` 0 (not given).
@@ -24,32 +25,23 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from shared.gpstime import gps_ns_to_unix_us, gps_week_ms
 from shared.messages import NavSolution
-from shared.service import GPS_MINUS_UTC_S
 
 WHEN = ("coasting", "always")
-#: the GPS epoch (1980-01-06) on the UNIX time line [s]; GPS time here is UNIX time + leap s
-GPS_EPOCH_UNIX_S = 315_964_800
-WEEK_S = 604_800
 FIX_3D, NO_FIX = 3, 0
 NOMINAL_SATELLITES = 10
 #: messages a second at most, unless configured (``--gps-input-rate``)
 DEFAULT_RATE_HZ = 5.0
 
 
-def gps_week(t_ns: int) -> tuple[int, int]:
-    """(GPS week, milliseconds of the week) of a GPS time [ns] (``docs/conventions.md``)."""
-    ms = (t_ns - GPS_EPOCH_UNIX_S * 1_000_000_000) // 1_000_000
-    return int(ms // (WEEK_S * 1000)), int(ms % (WEEK_S * 1000))
-
-
 def gps_input_fields(msg: NavSolution, gps_id: int = 0) -> dict[str, Any]:
     """The ``GPS_INPUT`` fields of one solution (module docstring)."""
-    week, week_ms = gps_week(msg.t_ns)
+    week, week_ms = gps_week_ms(msg.t_ns)
     sn, se, sd = msg.sigma_pos_ned
     h_acc, v_acc = float(math.hypot(sn, se)), float(sd)
     return {
-        "time_usec": (msg.t_ns - GPS_MINUS_UTC_S * 1_000_000_000) // 1000,
+        "time_usec": gps_ns_to_unix_us(msg.t_ns),
         "gps_id": gps_id,
         "ignore_flags": 0,
         "time_week_ms": week_ms,

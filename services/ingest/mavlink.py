@@ -22,8 +22,8 @@ from services.ingest import px4
 from services.ingest.gps_input import DEFAULT_RATE_HZ, GpsInputFeed
 from services.time_sync.rls import ClockModel
 from shared import keys
+from shared.gpstime import gps_now_ns, unix_us_to_gps_ns
 from shared.messages import ControlCommandRaw, Message, TimeSync
-from shared.service import gps_now_ns
 
 if TYPE_CHECKING:
     from services.ingest.service import Ingest
@@ -141,7 +141,7 @@ class Px4Link:
         """GNSS position and velocity."""
         t_us = int(m.time_usec)
         if t_us >= px4.UNIX_EPOCH_US_MIN:
-            t: int | None = t_us * 1000 + px4.GPS_MINUS_UTC_NS
+            t: int | None = unix_us_to_gps_ns(t_us)  # UNIX us (UTC) -> GPS ns
         else:
             t = self._gps(t_us * 1000)
         if t is None:

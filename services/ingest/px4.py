@@ -16,9 +16,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from shared.gpstime import unix_us_to_gps_ns
 from shared.messages import GnssPos, GnssVel, ImuSample
 
-GPS_MINUS_UTC_NS = 18 * 1_000_000_000
 MILLI_G = 9.80665e-3
 UNIX_EPOCH_US_MIN = 10**15  # anything larger is a UNIX-epoch stamp, not time since boot
 SOURCE = "px4"
@@ -119,7 +119,9 @@ def gnss(msg: Any, t_ns: int) -> tuple[GnssPos, GnssVel] | None:
 
 
 def system_time_pair(msg: Any) -> tuple[int, int] | None:
-    """SYSTEM_TIME -> (t_ap_ns, t_gps_ns); None while the autopilot has no UTC."""
+    """SYSTEM_TIME -> (t_ap_ns, t_gps_ns); None while the autopilot has no UTC.
+    ``time_unix_usec`` is UTC since 1970; GPS time counts from 1980-01-06 (:mod:`shared.gpstime`).
+    """
     if msg.time_unix_usec < UNIX_EPOCH_US_MIN:
         return None
-    return int(msg.time_boot_ms) * 1_000_000, int(msg.time_unix_usec) * 1000 + GPS_MINUS_UTC_NS
+    return int(msg.time_boot_ms) * 1_000_000, unix_us_to_gps_ns(int(msg.time_unix_usec))

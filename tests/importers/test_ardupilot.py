@@ -11,11 +11,11 @@ import pytest
 
 from shared import keys
 from shared.flightlog import read_flight
+from shared.gpstime import LEAP_S
 from tests.importers.dataflash_file import DataFlash
 from vdm_estimator.cli import main
 from vdm_estimator.importers.ardupilot import import_ardupilot
 from vdm_estimator.importers.csv_tables import DataImportError
-from vdm_estimator.importers.ulog_map import LEAP_S
 
 WEEK, MS0 = 2300, 100_000_000  # GPS week and ms of week at boot 10 s
 GPS0_NS = (WEEK * 604_800_000 + MS0) * 10**6

@@ -13,13 +13,13 @@ from shared import keys
 from shared.flightlog import read_flight
 from vdm_estimator.importers import ulog
 from vdm_estimator.importers.csv import PLATFORM_ACTUATORS
-from vdm_estimator.importers.ulog_map import LEAP_S, ClockMap, UlogMapError, convert
+from vdm_estimator.importers.ulog_map import ClockMap, UlogMapError, convert
 
 TP2 = PLATFORM_ACTUATORS["tp2"]
 
-# 2024-01-01T00:00:00Z in Unix us, and the same instant in GPS ns
+# 2024-01-01T00:00:00Z in Unix us, and the same instant in GPS ns (from 1980-01-06, + 18 leap s)
 UTC0_US = 1_704_067_200 * 10**6
-GPS0_NS = (1_704_067_200 - 315_964_800 + LEAP_S) * 10**9
+GPS0_NS = (1_704_067_200 - 315_964_800 + 18) * 10**9
 
 
 def topics(new: bool = True) -> dict[str, dict[str, np.ndarray]]:

@@ -17,20 +17,37 @@ from pymavlink import mavutil  # noqa: E402
 from svc_helpers import free_port, query_status, spawn_service, stop_service, wait_for
 from synth import nav
 
-from services.ingest.gps_input import NO_FIX, GpsInputFeed, gps_input_fields, gps_week
+from services.ingest.gps_input import NO_FIX, GpsInputFeed, gps_input_fields
 from shared import keys
 from shared.messages import encode
+from vdm_estimator.sim.scenarios import T0_GPS_S
 
-#: 2026-12-17 12:00:00 UTC as GPS time [ns] (UNIX time + 18 leap seconds)
+GPS_EPOCH = datetime(1980, 1, 6, tzinfo=UTC)
+LEAP = timedelta(seconds=18)
+#: 2026-12-17 12:00:00 UTC as GPS time [ns]: since 1980-01-06, + 18 leap seconds
 NOON = datetime(2026, 12, 17, 12, 0, 0, tzinfo=UTC)
-T_NS = int(NOON.timestamp()) * 1_000_000_000 + 18_000_000_000
+SINCE = NOON + LEAP - GPS_EPOCH
+T_NS = (SINCE.days * 86_400 + SINCE.seconds) * 1_000_000_000
+#: its GPS week (2449, 2026-12-13..19) and ms of the week (Thursday noon + 18 s), by the calendar
+WEEK, WEEK_MS = SINCE.days // 7, ((SINCE.days % 7) * 86_400 + SINCE.seconds) * 1000
 
 
 def test_gps_week_from_the_calendar() -> None:
-    since = NOON + timedelta(seconds=18) - datetime(1980, 1, 6, tzinfo=UTC)
-    week, ms = gps_week(T_NS)
-    assert week == since.days // 7
-    assert ms == ((since.days % 7) * 86_400 + since.seconds) * 1000
+    assert (WEEK, WEEK_MS) == (2449, (4 * 86_400 + 12 * 3600 + 18) * 1000)
+    f = gps_input_fields(nav(T_NS, [0.0, 0.0, -50.0], "vdm"))
+    assert (f["time_week"], f["time_week_ms"]) == (WEEK, WEEK_MS)
+    assert f["time_usec"] == int(NOON.timestamp()) * 1_000_000
+
+
+def test_fields_of_a_simulated_flight() -> None:
+    """A replayed simulated flight (1980-based GPS time, T0_GPS_S): its week, ms and UTC."""
+    t0 = GPS_EPOCH + timedelta(seconds=T0_GPS_S)  # the GPS clock's reading as a date
+    f = gps_input_fields(nav(T0_GPS_S * 1_000_000_000 + 250_000_000, [0.0, 0.0, -50.0], "vdm"))
+    sunday = datetime(2024, 5, 12, tzinfo=UTC)  # GPS week 2314 began on Sunday 2024-05-12
+    assert t0.date() == datetime(2024, 5, 17).date()
+    assert f["time_week"] == (sunday - GPS_EPOCH).days // 7 == 2314
+    assert f["time_week_ms"] == round((t0 - sunday).total_seconds() * 1000) + 250
+    assert f["time_usec"] == round((t0 - LEAP).timestamp() * 1_000_000) + 250_000
 
 
 def test_fields_and_health() -> None:
@@ -67,7 +84,8 @@ def test_feed_sends_while_coasting_at_its_rate() -> None:
         assert all(m is not None for m in got) and feed.sent == 2
         m = got[0]
         assert m.lat == round(math.degrees(sol.lla[0]) * 1e7) and m.fix_type == 3
-        assert m.time_week == gps_week(T_NS)[0] and m.satellites_visible > 0
+        assert (m.time_week, m.time_week_ms) == (WEEK, WEEK_MS) and m.satellites_visible > 0
+        assert m.time_usec == int(NOON.timestamp()) * 1_000_000
         with pytest.raises(ValueError, match="when"):
             GpsInputFeed(sender, "sometimes")
     finally:
@@ -96,7 +114,7 @@ def test_ingest_sends_the_vdm_solution_to_the_autopilot(
             return bool(got)
 
         assert wait_for(exchange, 20.0), "no GPS_INPUT from ingest"
-        assert got[0].fix_type == 3 and got[0].time_week == gps_week(T_NS)[0]
+        assert got[0].fix_type == 3 and (got[0].time_week, got[0].time_week_ms) == (WEEK, WEEK_MS)
 
         def counted() -> bool:  # the status is refreshed once a second
             st: Any = query_status(session, "ingest")

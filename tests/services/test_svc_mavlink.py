@@ -6,6 +6,7 @@ import math
 import os
 import threading
 import time
+from datetime import UTC, datetime, timedelta
 from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")  # PX4 speaks MAVLink 2; pymavlink reads this at import
@@ -20,7 +21,19 @@ from shared.messages import ControlCommandRaw, GnssPos, ImuSample, TimeSync, dec
 
 BOOT0_US = 5_000_000
 UTC0_US = 1_700_000_000_300_000
+#: UTC0_US as GPS time [ns]: counted from 1980-01-06, 18 leap seconds ahead of UTC
+EPOCH_S = (datetime(1980, 1, 6, tzinfo=UTC) - datetime(1970, 1, 1, tzinfo=UTC)).days * 86_400
+GPS0_NS = UTC0_US * 1000 - EPOCH_S * 10**9 + 18 * 10**9
 N_IMU = 200
+
+
+def test_system_time_pair_is_gps_time_from_1980() -> None:
+    utc = datetime(2026, 12, 17, 9, 30, 0, 250_000, tzinfo=UTC)
+    msg = mavutil.mavlink.MAVLink_system_time_message(int(utc.timestamp()) * 10**6 + 250_000, 7)
+    since = utc + timedelta(seconds=18) - datetime(1980, 1, 6, tzinfo=UTC)
+    gps_ns = (since.days * 86_400 + since.seconds) * 10**9 + since.microseconds * 1000
+    assert px4.system_time_pair(msg) == (7_000_000, gps_ns)
+    assert px4.system_time_pair(mavutil.mavlink.MAVLink_system_time_message(0, 7)) is None
 
 
 def test_pwm_and_unwrap() -> None:
@@ -95,16 +108,18 @@ def test_px4_peer_feeds_ingest(session: zenoh.Session, router_endpoint: str) -> 
     assert rc == 0, err
     pairs = got[keys.TIME_SYNC]
     assert len(pairs) == N_IMU // 10 and isinstance(pairs[0], TimeSync)
-    assert pairs[0].t_ns == UTC0_US * 1000 + px4.GPS_MINUS_UTC_NS
+    assert pairs[0].t_ns == GPS0_NS
     imu = [m for m in got[keys.IMU] if isinstance(m, ImuSample)]
     assert len(imu) >= N_IMU - 60  # the first ones arrive before the clock model is valid
-    for m in imu:  # boot time + 0.3 s + 18 s leap = GPS time, within 1 ms
-        k = round((m.t_ns - UTC0_US * 1000 - px4.GPS_MINUS_UTC_NS) / 1e7)
-        expected = UTC0_US * 1000 + px4.GPS_MINUS_UTC_NS + k * 10_000_000
-        assert abs(m.t_ns - expected) < 1_000_000
+    for m in imu:  # sample k at GPS0 + k * 10 ms (the UTC pairs on the 1980 line), within 1 ms
+        k = round((m.t_ns - GPS0_NS) / 1e7)
+        assert 0 <= k < N_IMU and abs(m.t_ns - (GPS0_NS + k * 10_000_000)) < 1_000_000
     assert imu[-1].f_b == (pytest.approx(0.1), 0.0, pytest.approx(-9.8))
     gp = [m for m in got[keys.GNSS_POS] if isinstance(m, GnssPos)]
     assert gp and math.degrees(gp[0].lla[0]) == pytest.approx(47.3977)
+    for fix in gp:  # GPS_RAW_INT every 10th IMU sample, on the same line
+        k = round((fix.t_ns - GPS0_NS) / 1e7)
+        assert k % 10 == 0 and abs(fix.t_ns - (GPS0_NS + k * 10_000_000)) < 1_000_000
     assert gp[0].lla[2] == pytest.approx(548.0) and gp[0].sigma_ned == (1.5, 1.5, 3.0)
     assert len(got[keys.REFERENCE_GNSS_POS]) == len(gp)
     cc = got[keys.CC_RAW][0]

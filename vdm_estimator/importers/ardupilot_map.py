@@ -19,11 +19,12 @@ import numpy as np
 from shared import keys
 from shared import messages as m
 from shared.earth import ned_to_lla
+from shared.gpstime import gps_ns_to_unix_us, week_ms_to_gps_ns
 from shared.rotations import quat_from_euler
 from vdm_estimator.importers.ardupilot_read import ApLog, Table
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog_actuators import MapSpec
-from vdm_estimator.importers.ulog_map import GPS_EPOCH_UNIX_S, LEAP_S, ClockMap
+from vdm_estimator.importers.ulog_map import ClockMap
 
 Out = Iterator[tuple[str, m.Message, int]]
 FUNCTIONS = {
@@ -75,8 +76,9 @@ def clock(log: ApLog, gps_key: str | None) -> ClockMap:
         raise ApMapError("no GPS with a 3D fix: cannot map to GPS time")
     g = log.tables[gps_key]
     ok = _gps_ok(g) & (np.asarray(g["GWk"]) > 0)
-    gps_ms = np.asarray(g["GWk"], np.int64)[ok] * 604_800_000 + np.asarray(g["GMS"], np.int64)[ok]
-    utc_us = gps_ms * 1000 - (LEAP_S - GPS_EPOCH_UNIX_S) * 10**6  # ClockMap takes UTC us
+    week, week_ms = np.asarray(g["GWk"], np.int64)[ok], np.asarray(g["GMS"], np.int64)[ok]
+    gps_ns = week_ms_to_gps_ns(week, week_ms)
+    utc_us = gps_ns_to_unix_us(gps_ns)  # ClockMap takes UTC us
     return ClockMap(np.asarray(g["TimeUS"], np.int64)[ok], utc_us, gps_key)
 
 

@@ -4,7 +4,8 @@ A topic table is ``{field name: (N,) array}`` as ``pyulog.ULog.Data.data`` gives
 flattened as ``name[i]``); topics are keyed ``name`` (instance 0) or ``name:k``. Which topic feeds
 each stream: :mod:`.ulog_select`; actuators: :mod:`.ulog_actuators`.
 Timestamps are autopilot boot time [us]. GPS time comes from the GNSS
-topic's ``time_utc_usec`` (UTC + 18 leap seconds, GPS epoch 1980-01-06): a straight line
+topic's ``time_utc_usec`` (UTC since 1970; GPS time = UTC + leap seconds counted from the GPS
+epoch 1980-01-06, :mod:`shared.gpstime`): a straight line
 ``t_gps = a + b t_boot`` fitted to those pairs maps every topic to GPS time.
 """
 
@@ -17,6 +18,7 @@ import numpy as np
 
 from shared import keys
 from shared import messages as m
+from shared.gpstime import unix_us_to_gps_ns
 from vdm_estimator.importers.summary import ImportSummary
 from vdm_estimator.importers.ulog_actuators import ActuatorMapError, MapSpec, command_table
 from vdm_estimator.importers.ulog_select import (
@@ -27,9 +29,6 @@ from vdm_estimator.importers.ulog_select import (
     choose_gps,
 )
 from vdm_estimator.sensor_sigma import NO_SIGMA
-
-LEAP_S = 18  # GPS - UTC since 2017
-GPS_EPOCH_UNIX_S = 315_964_800
 
 
 class UlogMapError(ValueError):
@@ -58,8 +57,7 @@ class ClockMap:
         if ok.sum() < 1:
             raise UlogMapError(f"topic {topic}: no valid time_utc_usec, cannot map to GPS time")
         self.boot_us = np.asarray(boot_us[ok], dtype=np.int64)
-        gps_ns = np.asarray(utc_us[ok], dtype=np.int64) + (LEAP_S - GPS_EPOCH_UNIX_S) * 10**6
-        self.gps_ns = gps_ns * 1000
+        self.gps_ns = unix_us_to_gps_ns(np.asarray(utc_us[ok], dtype=np.int64))
         x = (self.boot_us - self.boot_us[0]).astype(float)
         y = (self.gps_ns - self.boot_us * 1000).astype(float)  # offset, nearly constant
         if x[-1] - x[0] > 10e6 and len(x) > 2:
