@@ -52,6 +52,19 @@ def _cli(argv: list[str]) -> int:
     return main(argv)
 
 
+def _slug(case: Case) -> str:
+    return case.label.replace(" ", "_").replace("/", "-").replace("%", "pc")
+
+
+def cached_result(case: Case, work: Path) -> dict[str, Any] | None:
+    """The case's evaluation from an earlier run in ``work``, or None."""
+    res = work / "results" / f"{_slug(case)}.json"
+    if not res.exists():
+        return None
+    cached: dict[str, Any] = json.loads(res.read_text())
+    return cached
+
+
 def run_case(
     case: Case,
     work: Path,
@@ -64,13 +77,12 @@ def run_case(
     ``reuse``: take the case's evaluation from an earlier run in ``work`` when there is one;
     ``quiet``: no progress lines from simulate and navigate (they draw them on a terminal)."""
     q = ["--quiet"] if quiet else []
-    slug = case.label.replace(" ", "_").replace("/", "-").replace("%", "pc")
+    slug = _slug(case)
     flight = work / "flights" / f"{slug}.mcap"
     sol = work / "solutions" / f"{slug}.npz"
     res = work / "results" / f"{slug}.json"
     plots = work / "plots" / slug
-    if reuse and res.exists():
-        cached: dict[str, Any] = json.loads(res.read_text())
+    if reuse and (cached := cached_result(case, work)) is not None:
         return cached
     if not flight.exists():
         flight.parent.mkdir(parents=True, exist_ok=True)
@@ -447,6 +459,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("--reuse", action="store_true", help="reuse evaluations already in --work")
     p.add_argument(
+        "--assemble",
+        action="store_true",
+        help="run nothing: write the report from the evaluations already in --work (e.g. of "
+        "runs split over processes), listing the case x seed left out",
+    )
+    p.add_argument(
         "--seeds",
         default="",
         help="extra seeds for every selected case (e.g. 1,2): the targets are then judged over "
@@ -483,13 +501,22 @@ def run(args: argparse.Namespace) -> int:
     for seed in [args.seed, *extra]:
         folder = work if seed == args.seed else work / f"seed{seed}"
         by_seed[seed] = []
+        missing = []
         for case in cases:
-            print(f"== {case.label}" + ("" if seed == args.seed else f" (seed {seed})"))
-            res = run_case(case, folder, seed, args.duration, args.reuse, args.quiet)
+            if args.assemble:
+                if (res := cached_result(case, folder)) is None:
+                    missing.append(case.label)
+                    continue
+            else:
+                print(f"== {case.label}" + ("" if seed == args.seed else f" (seed {seed})"))
+                res = run_case(case, folder, seed, args.duration, args.reuse, args.quiet)
             by_seed[seed].append((case, res))
+        if missing:
+            left_out.append(f"- seed {seed}: not evaluated (`--assemble`): {', '.join(missing)}")
     results = by_seed[args.seed]
     command = "vdmnav report" + (f" --duration {args.duration}" if args.duration else "")
     command += f" --seeds {','.join(map(str, extra))}" if extra else ""
+    command += " --assemble" if args.assemble else ""
     text = results_markdown(results, command, by_seed, left_out)
     if extra:
         text += "\n" + "\n".join(seed_spread_markdown(by_seed))

@@ -167,3 +167,23 @@ def test_third_party_cases_left_out_with_a_reason_without_jsbsim(
     cases, notes = report_cmd.select_cases(args)
     assert cases == list(PAPER_CASES)
     assert len(notes) == 1 and "jsbsim" in notes[0] and "not installed" in notes[0]
+
+
+def test_assemble_reports_what_was_evaluated_and_lists_the_rest(tmp_path: Path) -> None:
+    """``--assemble`` runs nothing: the report is made of the evaluations in the work folder
+    (here rtf15 on seed 0 only) and names every case x seed without one."""
+    res = tmp_path / "results"
+    res.mkdir()
+    (res / "rtf15.json").write_text(json.dumps(_result(480.0, vdm=100.0, ins=900.0)))
+    out = tmp_path / "results.md"
+    args = argparse.Namespace(
+        no_sensitivity=True, no_third_party=True, only=None, work=str(tmp_path), seed=0,
+        seeds="1", assemble=True, duration=None, reuse=False, quiet=True, out=str(out),
+    )  # fmt: skip
+    assert report_cmd.run(args) == 0
+    text = out.read_text()
+    assert "Produced by `vdmnav report --seeds 1 --assemble`" in text
+    assert "- rtf15 6+8 min: VDM / coasting = 0.11 over 1 seed(s) (target <= 0.5): met" in text
+    assert "- seed 0: not evaluated (`--assemble`): rtf14, off13, delta" in text
+    assert "- seed 1: not evaluated (`--assemble`): rtf14, rtf15, off13, delta" in text
+    assert not (tmp_path / "flights").exists()  # nothing was simulated
