@@ -32,9 +32,8 @@ atmosphere:
 actuators:
   - name: n
     command: throttle
-    tau: {value: 0.5, unit: s, min: 0.001, max: 5, description: "engine/propeller speed lag", source: "guess for a 1.7 slug ft^2 propeller on a piston engine; identify it"}
-    gain: {value: 36.0, unit: rev/s, min: -1000, max: 1000, description: "propeller speed per unit throttle", source: "held-state runs of the model at 50 m/s: 28.8 rev/s at throttle 0.5, 35.0 at 0.67"}
-    offset: {value: 10.9, unit: rev/s, min: -1000, max: 1000, description: "intercept of the linear throttle map (fit around cruise)", source: "same two points"}
+    tau: {value: 1.5, unit: s, min: 0.001, max: 5, description: "engine/propeller speed lag", source: "measured with the table below: least squares of eq. (5) against the RPM sensor over the rtf15 seed-0 flight (lags 0.5-6 s tried; 1.5-1.75 s best, 0.97 rev/s rms, the sensor's noise is 1 rev/s); the 0.5 s guessed before left 3.0 rev/s"}
+    map: {command: [0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.8, 1.0], value: [13.0, 22.0, 25.9, 28.2, 31.8, 35.6, 42.7, 49.0], unit: rev/s, description: "steady propeller speed per throttle (in flight, 41-58 m/s)", source: "fitted with the lag above on the RPM sensor of rtf15 seed 0 (docs/new-platform.md, bench-test recipe); the linear map 36 u + 10.9 (two held-state runs at 50 m/s) left 1.3 rev/s at this lag; seeds 1-2 give the same table within 0.5 rev/s"}
     sigma: {value: 2.0, unit: rev/s/sqrt(s), min: 0, max: 1000, description: "process noise of the actuator state", source: "tuned"}
   - name: da
     command: aileron

@@ -48,8 +48,24 @@ COEFFICIENT_META = frozenset({"sigma", "sign"})
 
 
 @dataclass(frozen=True)
+class CommandMap:
+    """A measured command -> steady actuator state table (a bench test): piecewise linear between
+    the points, held at the end values outside them (a servo's throw, a motor's full power).
+    ``command`` strictly increasing, normalised as the commands are (docs/conventions.md)."""
+
+    command: tuple[float, ...]
+    value: tuple[float, ...]
+
+    def __call__(self, u: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        return np.interp(np.asarray(u, dtype=np.float64), self.command, self.value)
+
+
+@dataclass(frozen=True)
 class ActuatorConfig:
-    """One actuator of eq. (5): ``a_dot = (gain * u + offset - a) / tau``."""
+    """One actuator of eq. (5): ``a_dot = (g(u) - a) / tau`` with the steady state ``g(u)`` of
+    command ``u`` the paper's linear map ``gain * u + offset``, or a measured table ``map``
+    (:class:`CommandMap`; ``gain`` 1 and ``offset`` 0 then, and the generated code is fed
+    ``g(u)`` in place of ``u``: :meth:`VdmPlatform.model_commands`)."""
 
     name: str  #: state name in the generated layout (``n``, ``da``, ...)
     command: str  #: the autopilot command channel that drives it (``throttle``, ...)
@@ -57,6 +73,21 @@ class ActuatorConfig:
     gain: float  #: state per unit command
     offset: float  #: state at zero command
     sigma: float  #: process noise density of the actuator state
+    map: CommandMap | None = None  #: measured steady state per command, replacing gain/offset
+
+    def target(self, u: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Steady actuator state ``g(u)`` for command(s) ``u``."""
+        if self.map is not None:
+            return self.map(u)
+        return self.gain * np.asarray(u, dtype=np.float64) + self.offset
+
+    @property
+    def scale(self) -> float:
+        """A typical magnitude of the state [its unit]: ``|gain| + |offset|``, or the table's
+        largest value."""
+        if self.map is not None:
+            return float(np.max(np.abs(self.map.value)))
+        return abs(self.gain) + abs(self.offset)
 
 
 @dataclass(frozen=True)
@@ -236,17 +267,40 @@ def _actuators(r: Reader) -> tuple[ActuatorConfig, ...]:
         sub = r.sub(f"actuators[{i}]", item)
         name = sub.string("name")
         unit = ACTUATOR_UNITS.get(name, "rad")  # a surface deflection unless a propeller
+        cmap = _command_map(sub, unit) if sub.has("map") else None
+        if cmap is not None and (sub.has("gain") or sub.has("offset")):
+            raise sub.err("map", "give either 'map' or 'gain' and 'offset', not both")
         out.append(
             ActuatorConfig(
                 name=name,
                 command=sub.string("command"),
                 tau=sub.number("tau", "s"),
-                gain=sub.number("gain", unit),
-                offset=sub.number("offset", unit),
+                gain=1.0 if cmap is not None else sub.number("gain", unit),
+                offset=0.0 if cmap is not None else sub.number("offset", unit),
                 sigma=sub.number("sigma", f"{unit}/sqrt(s)"),
+                map=cmap,
             )
         )
     return tuple(out)
+
+
+def _command_map(r: Reader, unit: str) -> CommandMap:
+    """``map: {command: [u...], value: [a...], unit, description, source}``: at least two
+    points, commands strictly increasing, values finite (within min/max when given)."""
+    r.extra_meta[r.full("map")] = frozenset({"command"})
+    value = r.numbers("map", unit, size=None)
+    raw = r.node("map").get("command")
+    if not isinstance(raw, list) or len(raw) != len(value) or len(value) < 2:
+        raise r.err("map", f"expected 'command' and 'value' lists of the same length >= 2, "
+                    f"got {raw!r} and {list(value)!r}")  # fmt: skip
+    cmd = []
+    for j, c in enumerate(raw):
+        if isinstance(c, bool) or not isinstance(c, int | float) or not math.isfinite(c):
+            raise r.err(f"map.command[{j}]", f"expected a finite number, got {c!r}")
+        cmd.append(float(c))
+    if any(b <= a for a, b in zip(cmd, cmd[1:], strict=False)):
+        raise r.err("map.command", f"must be strictly increasing, got {cmd}")
+    return CommandMap(tuple(cmd), value)
 
 
 def _coefficients(r: Reader) -> tuple[CoefficientPrior, ...]:

@@ -40,6 +40,9 @@ class ToyPlatform:
         out[1, 0] = 1.0
         out[2, 1] = 1.0
 
+    def model_commands(self, u: Arr) -> Arr:
+        return u
+
     def retract(self, x: Arr, dx: Arr, out: Arr) -> None:
         np.add(x, dx, out=out)
 

@@ -98,6 +98,7 @@ class EKF:
     def predict(self, u: Arr, dt: float) -> None:
         """Propagate ``x``, ``P`` over ``dt`` [s] with command ``u`` held (VDMNav eq. (1)-(6))."""
         pl, x, k, xt = self.platform, self.x, self._k, self._xt
+        u = pl.model_commands(u)
         if self._hold is not None:
             self._hold(self.coasting)
         # covariance Jacobians at the start of the step
@@ -140,7 +141,7 @@ class EKF:
         ``y`` (m,) and ``H`` (m, n_dx) are caller-owned work arrays. The update is skipped when
         the normalised innovation squared exceeds ``sensor.gate`` (unless ``force``).
         """
-        sensor.observe(self.x, u, z, y, H)
+        sensor.observe(self.x, self.platform.model_commands(u), z, y, H)
         mask = self._mask_coast if self.coasting else self._mask_aided
         pol = self._heading_policy
         model_based = sensor.name not in AIDING_SENSORS

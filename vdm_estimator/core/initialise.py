@@ -5,7 +5,7 @@ Sources of each block (``docs/estimator.md``):
 - position, velocity, attitude, IMU biases and their joint 15x15 covariance: the conventional
   (GiiNav) solution, error ordering ``[dp_NED, dv_n, dtheta_b, db_f, db_w]``;
 - body rate: latest gyro sample minus the gyro bias (zero without one), sigma ``init.omega_sigma``;
-- actuators: equilibrium of eq. (5) with the latest commands, ``a = gain u + offset``, sigma 10 %
+- actuators: equilibrium of eq. (5) with the latest commands, ``a = g(u)``, sigma 10 %
   of the command range ``|gain|`` (plus the offset for a zero gain);
 - coefficients (full layout): the platform's a-priori values and sigmas;
 - gyro bias: the conventional estimate, its sigma capped at ``filter.init.bias_w_sigma_max``
@@ -96,7 +96,7 @@ def initial_state(
         x[L.sx("omega")] = np.asarray(omega_b, dtype=np.float64) - np.asarray(nav.bias_w)
     P[L.sdx("omega"), L.sdx("omega")] = np.eye(3) * ws * ws
     x[L.sx("act")] = actuator_steady_state(cfg, u)
-    act_sig = np.array([0.1 * (abs(a.gain) + abs(a.offset)) for a in cfg.actuators])
+    act_sig = np.array([0.1 * a.scale for a in cfg.actuators])
     P[L.sdx("act"), L.sdx("act")] = np.diag(act_sig**2)
     if not platform.reduced:
         prior = {c.name: c for c in cfg.coefficients}

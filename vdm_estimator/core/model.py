@@ -56,6 +56,10 @@ class PlatformModel(Protocol):
     def retract(self, x: Arr, dx: Arr, out: Arr) -> None:
         """``out = x [+] dx`` (error state applied to the nominal state)."""
 
+    def model_commands(self, u: Arr) -> Arr:
+        """The commands ``f``, ``F``, ``G`` and the observations are fed for the autopilot's
+        ``u`` (``u`` itself unless an actuator has a measured command table)."""
+
     def local(self, x: Arr, x_ref: Arr) -> Arr:
         """Error state ``dx`` with ``x = x_ref [+] dx``."""
 

@@ -85,7 +85,7 @@ def simulate(
     prior = {c.name: c.value for c in pl.cfg.coefficients}
     x[L.sx("coef")] = [prior[n] for n in pl.model.coef_names]
     x[L.sx("act")] = [
-        a.gain * 0.6 + a.offset if i == 0 else 0.0 for i, a in enumerate(pl.cfg.actuators)
+        float(a.target(0.6)) if i == 0 else 0.0 for i, a in enumerate(pl.cfg.actuators)
     ]
     bias_f = rng.normal(0.0, 0.02, 3)
     bias_w = rng.normal(0.0, 2e-4, 3)
@@ -100,10 +100,11 @@ def simulate(
         if i >= n_settle:
             j = i - n_settle
             xs[j], us[j], ts[j] = x, u, t0_ns + j * period_ns
-        pl.f(x, u, k[0])
-        pl.f(x + 0.5 * dt * k[0], u, k[1])
-        pl.f(x + 0.5 * dt * k[1], u, k[2])
-        pl.f(x + dt * k[2], u, k[3])
+        um = pl.model_commands(u)
+        pl.f(x, um, k[0])
+        pl.f(x + 0.5 * dt * k[0], um, k[1])
+        pl.f(x + 0.5 * dt * k[1], um, k[2])
+        pl.f(x + dt * k[2], um, k[3])
         x = x + dt / 6.0 * (k[0] + 2 * k[1] + 2 * k[2] + k[3])
         x[L.sx("quat")] /= np.linalg.norm(x[L.sx("quat")])
     return SyntheticFlight(_sensors(pl, xs, us, ts, gnss_period_s, rng), ts, xs, us, bias_f, bias_w)

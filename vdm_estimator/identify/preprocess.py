@@ -109,7 +109,8 @@ def _interp_quat(t: Arr, tp: Arr, q: Arr) -> Arr:
 def simulate_actuators(t: Arr, cmd_t: Arr, u: Arr, cfg: PlatformConfig) -> Arr:
     """Actuator states (len(t), n_act) from commands through eq. (5).
 
-    ``a_dot = (gain u + offset - a) / tau`` with the command held between samples; exact
+    ``a_dot = (g(u) - a) / tau`` (``g`` the actuator's ``gain u + offset`` or its measured table)
+    with the command held between samples; exact
     discretisation on the (uniform) grid ``t``; starts in equilibrium with the first command.
     """
     if u.shape[1] != len(cfg.actuators):
@@ -122,7 +123,7 @@ def simulate_actuators(t: Arr, cmd_t: Arr, u: Arr, cfg: PlatformConfig) -> Arr:
     dt = float(np.median(np.diff(t)))
     out = np.empty((t.size, u.shape[1]))
     for j, a in enumerate(cfg.actuators):
-        target = a.gain * held[:, j] + a.offset
+        target = a.target(held[:, j])
         e = np.exp(-dt / a.tau)
         # a[k] = e a[k-1] + (1 - e) target[k-1]: the command at t[k] acts after t[k].
         b, den = [0.0, 1.0 - e], [1.0, -e]

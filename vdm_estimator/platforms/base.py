@@ -105,6 +105,20 @@ class VdmPlatform:
         self._h_x = self._pos0 + 2
         self.down_dx = self._dpos0 + 2
         self._fp, self._fm = np.zeros(self.n_x), np.zeros(self.n_x)
+        #: actuators with a measured command table, by command index (``model_commands``)
+        self._mapped = tuple((i, a) for i, a in enumerate(cfg.actuators) if a.map is not None)
+
+    def model_commands(self, u: Arr) -> Arr:
+        """The commands the generated code is fed: ``u`` itself, except that an actuator with a
+        measured table (``ActuatorConfig.map``, whose generated gain is 1 and offset 0) gets its
+        steady state ``g(u)``, so eq. (5) reads ``a_dot = (g(u) - a) / tau``. Returns ``u`` (the
+        same array) when no actuator has a table."""
+        if not self._mapped:
+            return u
+        out = np.array(u, dtype=np.float64)
+        for i, a in self._mapped:
+            out[i] = float(a.target(u[i]))
+        return out
 
     def set_density(self, x: Arr) -> None:
         """The density parameter at ``x``'s height (ISA model; else it stays ``rho``)."""
@@ -314,5 +328,6 @@ def baro_bias_sigmas(cfg: PlatformConfig) -> tuple[float, float]:
 
 
 def actuator_steady_state(cfg: PlatformConfig, u: Arr) -> Arr:
-    """Actuator states in equilibrium with commands ``u``: ``a = gain u + offset`` (eq. (5))."""
-    return np.array([a.gain * float(ui) + a.offset for a, ui in zip(cfg.actuators, u, strict=True)])
+    """Actuator states in equilibrium with commands ``u``: ``a = g(u)``, eq. (5)'s ``gain u +
+    offset`` or the actuator's measured table."""
+    return np.array([float(a.target(ui)) for a, ui in zip(cfg.actuators, u, strict=True)])
