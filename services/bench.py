@@ -10,6 +10,12 @@
   ``late``/``rollbacks``: the fastest speed with no drop anywhere is the answer.
 - ``resources FLIGHT [--speed 1]``: CPU time (``/proc/<pid>/stat`` utime+stime) and memory
   (``/proc/<pid>/status`` VmHWM, VmRSS) of each process at the end of the replay.
+- ``soak FLIGHT [--speed 1] [--rss-every 30] [--warmup 120] [--limit S]``: the graph replays
+  the flight (for at most ``--limit`` wall seconds) while every process's VmRSS is sampled
+  every ``--rss-every`` seconds; per process the RSS at the end of the warm-up (hand-over,
+  numba compilation), at the end, and the least-squares slope [MB/min] over the samples after
+  the warm-up, plus the inbox peak (every status sample's ``inbox``) and the ``dropped``
+  counters. ``--json FILE`` holds the series (``services.soak``).
 
 Every command prints one table; ``--json FILE`` also writes the numbers.
 """
@@ -29,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from services.demo_graph import NavCollector
+from services.soak import add_soak_args, soak_main
 from services.up import Graph, GraphOptions, free_port
 from shared import keys
 
@@ -162,9 +169,9 @@ def print_usage(res: dict[str, Any], flight_s: float) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m services.bench {latency,speed,resources} FLIGHT``."""
+    """``python -m services.bench {latency,speed,resources,soak} FLIGHT``."""
     p = argparse.ArgumentParser(prog="python -m services.bench")
-    p.add_argument("what", choices=("latency", "speed", "resources"))
+    p.add_argument("what", choices=("latency", "speed", "resources", "soak"))
     p.add_argument("flight", type=Path)
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--speeds", default="5,8,10", help="speed sweep (comma-separated)")
@@ -172,7 +179,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out-dir", type=Path, default=None, help="graph logs (default: a temp dir)")
     p.add_argument("--json", type=Path, default=None, help="also write the numbers here")
     p.add_argument("--nice", type=int, default=0, help="niceness of the onboard chain (up --nice)")
+    add_soak_args(p)
     a = p.parse_args(argv)
+    if a.what == "soak":
+        return soak_main(a)
     if a.nice and a.what == "latency":
         os.setpriority(os.PRIO_PROCESS, 0, a.nice)  # the collector measures at the same priority
     extra = {} if a.gnss_wait is None else {"vdm": ["--gnss-wait", str(a.gnss_wait)]}
