@@ -20,6 +20,13 @@ Entities::
 
 Sources: ``reference``, ``gnss``, ``giinav``, ``vdm``. Serving: see
 :mod:`services.gcs_bridge.serve_address`.
+
+Memory: the ``.rrd`` is written without rerun's footer (``FileSink(write_footer=False)``). The
+footer is a manifest of every chunk, kept in memory until the file is closed: with the batcher
+flushing every 200 ms that grew the bridge by ~1.7-2 MB per minute of wall time, whatever the
+replay speed (``python -m services.bench soak``, ``docs/services.md``). Without it the file is
+a valid RRD read by the viewer and ``RrdReader`` as before, only random access is slower;
+``rerun rrd optimize`` adds the footer afterwards. ``footer=True`` keeps the old behaviour.
 """
 
 from __future__ import annotations
@@ -75,13 +82,14 @@ class RerunLog:
         serve: ServeAddress | None = None,
         frame: str = "ned",
         recording_id: str | None = None,
+        footer: bool = False,
     ) -> None:
         if rrd is None and serve is None:
             raise ValueError("gcs_bridge: give an .rrd path and/or an address to serve on")
         self.rec = rr.RecordingStream("vdmnav", recording_id=recording_id)
         sinks: list[rr.FileSink | rr.GrpcServerSink] = []
         if rrd is not None:
-            sinks.append(rr.FileSink(str(rrd)))
+            sinks.append(rr.FileSink(str(rrd), write_footer=footer))  # module doc: memory
         self.serve = serve
         self.server = rr.GrpcServerSink(serve.host, serve.port) if serve is not None else None
         if self.server is not None:

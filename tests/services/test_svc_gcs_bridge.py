@@ -201,3 +201,27 @@ def test_bridges_started_apart_share_the_flight_time_base(
     for t, e in err_b.items():
         k = (t - T0) // 10**7
         assert e == pytest.approx(err_a[t], abs=1e-6) == pytest.approx(3 + (k % 7) / 10, abs=1e-3)
+
+
+def test_rrd_is_written_without_the_in_memory_chunk_manifest(tmp_path: Path) -> None:
+    """The bridge's ``.rrd`` has no footer: rerun keeps the footer's manifest of every chunk
+    in memory until the file is closed (the bridge grew ~2 MB a minute of wall time, ``python
+    -m services.bench soak``); without it the memory stays bounded. The file still reads back
+    whole; ``footer=True`` still writes one."""
+    import time
+
+    from rerun_bindings import check_for_rrd_footer
+
+    from services.gcs_bridge.rerun_log import RerunLog
+
+    paths = {False: tmp_path / "bounded.rrd", True: tmp_path / "footer.rrd"}
+    for footer, rrd in paths.items():
+        out = RerunLog(rrd, footer=footer)
+        for i in range(N):  # several batcher flushes (200 ms): several chunks
+            out.position("vdm", T0 + i * 10**8, np.array([1.0 * i, 0.0, -50.0]))
+            if i % 10 == 0:
+                time.sleep(0.25)
+        out.close()
+        rows = sum(c.num_rows for c in RrdReader(rrd).stream() if c.entity_path == "/world/vdm")
+        assert rows == N, (footer, rows)
+        assert check_for_rrd_footer(rrd) is footer
