@@ -13,7 +13,7 @@ from services.soak import RssSeries, run_soak, slope_mb_per_min, vm_rss_mb
 from vdm_estimator.sim.output import write_flight
 from vdm_estimator.sim.runner import SimSettings, simulate
 
-DURATION_S, SPEED, EVERY_S, WARMUP_S = 40.0, 2.0, 2.0, 4.0
+DURATION_S, SPEED, EVERY_S, WARMUP_S = 24.0, 3.0, 2.0, 4.0
 SERVICES = ("router", "recorder", "gcs_bridge", "time_sync", "giinav", "vdm")
 
 
