@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from services.demo_graph import NavCollector
-from services.soak import add_soak_args, soak_main
+from services.soak import add_soak_args, soak_main, status_mb
 from services.up import Graph, GraphOptions, free_port
 from shared import keys
 
@@ -79,11 +79,7 @@ def proc_usage(pid: int) -> dict[str, float]:
     """CPU seconds (utime+stime) and VmHWM / VmRSS [MB] of a live process."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     cpu = (int(fields[11]) + int(fields[12])) / CLK_TCK  # utime, stime (fields 14, 15)
-    mem = {}
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        name, _, value = line.partition(":")
-        if name in ("VmHWM", "VmRSS"):
-            mem[name] = int(value.split()[0]) / 1024.0
+    mem = status_mb(pid)
     return {"cpu_s": cpu, "hwm_mb": mem.get("VmHWM", 0.0), "rss_mb": mem.get("VmRSS", 0.0)}
 
 

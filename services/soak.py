@@ -34,16 +34,24 @@ DEFAULT_WARMUP_S = 120.0
 DRAIN_TIMEOUT_S = 120.0  # after the replay, the estimators' catch-up (else: "drained False")
 
 
-def vm_rss_mb(pid: int) -> float:
-    """VmRSS [MB] of a live process (NaN when it is gone)."""
+def status_mb(pid: int) -> dict[str, float]:
+    """The memory lines (``Vm*``, e.g. VmRSS, VmHWM) of ``/proc/<pid>/status`` [MB]; empty when
+    the process is gone (a zombie has none either)."""
     try:
         text = Path(f"/proc/{pid}/status").read_text()
     except (FileNotFoundError, ProcessLookupError):
-        return math.nan
+        return {}
+    out: dict[str, float] = {}
     for line in text.splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    return math.nan  # a zombie has no VmRSS line
+        name, _, value = line.partition(":")
+        if name.startswith("Vm"):
+            out[name] = int(value.split()[0]) / 1024.0
+    return out
+
+
+def vm_rss_mb(pid: int) -> float:
+    """VmRSS [MB] of a live process (NaN when it is gone)."""
+    return status_mb(pid).get("VmRSS", math.nan)
 
 
 def slope_mb_per_min(t_s: np.ndarray, rss_mb: np.ndarray) -> float:

@@ -230,7 +230,8 @@ def results_markdown(
             *robust,
             "",
         ]
-    lines += [*(left_out or []), ""] if left_out else []
+    if left_out:
+        lines += [*left_out, ""]
     targets = target_lines(results)
     if targets:
         lines += ["## Targets (issue: Evaluation and reports, section 4)", "", *targets, ""]
@@ -254,6 +255,11 @@ def results_markdown(
 SPREAD_COLUMNS = ("vdm", "vdm_airspeed", "ins", "dead_reckoning", "wind_floor", "wind_hold")
 
 OutageKey = tuple[str, str, float, float]  # group, case label, start [s], duration [s]
+
+
+def _seed_values(per_seed: dict[int, dict[str, Any]], name: str) -> list[float]:
+    """Method ``name``'s horizontal RMS of one outage on every seed that has it [m]."""
+    return [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
 
 
 def outages_by_seed(
@@ -290,7 +296,7 @@ def seed_spread_markdown(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) 
     for (group, label, start, dur), per_seed in rows.items():
         cells = []
         for name in SPREAD_COLUMNS:
-            v = [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
+            v = _seed_values(per_seed, name)
             cells.append(f"{np.mean(v):.0f} ({min(v):.0f}-{max(v):.0f})" if v else "-")
         lines.append(
             f"| {group} | {label} | {start / 60:.0f}+{dur / 60:.0f} min | "
@@ -313,7 +319,7 @@ def seed_spread_markdown(by_seed: dict[int, list[tuple[Case, dict[str, Any]]]]) 
 
 
 def _mean(per_seed: dict[int, dict[str, Any]], name: str) -> float | None:
-    v = [r for o in per_seed.values() if (r := _rms(o, name)) is not None]
+    v = _seed_values(per_seed, name)
     return float(np.mean(v)) if v else None
 
 
