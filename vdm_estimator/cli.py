@@ -24,6 +24,7 @@ SUBCOMMAND_MODULES: tuple[str, ...] = (
     "vdm_estimator.bench",
     "vdm_estimator.report_cmd",
     "vdm_estimator.identify.cli",
+    "vdm_estimator.identify.outage_check",
     "services.router",
     "services.ingest",
     "services.time_sync",

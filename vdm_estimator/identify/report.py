@@ -219,8 +219,8 @@ def coefficients_yaml(
     ``sign``, is written with exactly the config's a-priori value and sigma ("kept prior",
     "sign violated" in ``source``), as ``docs/new-platform.md`` promises. (Until issue 14 the
     undetermined ones carried the fit's posterior with a 20 % sigma: ``C_Fz_alpha`` -0.5 +- 0.1
-    against a prior of -5.6 +- 5.6. On the six navigation flights of
-    ``tests/identify/test_outage_navigation.py``'s design the a-priori values navigated 199 m
+    against a prior of -5.6 +- 5.6. On the six navigation flights of the former slow test
+    ``tests/identify/test_outage_navigation.py`` the a-priori values navigated 199 m
     mean outage RMS against 195 m with the posterior, within the flights' noise. The cost: a
     determined coefficient fitted together with correlated undetermined ones is written next to
     their priors, e.g. the thrust constant C_FT1 0.115 fitted with C_FT2 / C_FT3 at -0.073 /
@@ -231,7 +231,8 @@ def coefficients_yaml(
     Identified sigmas are at least ``sigma_floor * |value|``: the VDM is structurally simpler
     than any airframe, so the navigation filter must keep room to adapt the coefficients to the
     flight condition (a filter started from the tight statistical sigmas navigated a 5-minute
-    outage far worse, ``tests/identify/test_outage_navigation.py``)."""
+    outage far worse: the former ``tests/identify/test_outage_navigation.py``; the check is now
+    ``vdmnav outage-check``, ``identify/outage_check.py``)."""
     units = _prior_fields(cfg, "unit")
     descs = _prior_fields(cfg, "description")
     generic = _generic_priors(cfg) if any(not r.has_prior for r in reps) else {}
