@@ -107,3 +107,13 @@ def test_rerun_reuses_the_work_folder_and_prints_the_verdicts(
     assert text.count("identified no worse than prior") == 2
     assert text.count("identified better than coasting") == 2
     assert "85+40 s" in text and "50+25 s" in text
+
+
+def test_a_work_folder_of_another_check_is_refused(
+    checked: Checked, capsys: pytest.CaptureFixture[str]
+) -> None:
+    work, _, argv = checked
+    for other in (["--protocol", "study"], ["--seed", "1"], ["--platform", "delta"]):
+        assert main([*argv, *other]) == 2  # argparse: the last --protocol / --platform wins
+        assert "another platform, seed or protocol" in capsys.readouterr().err
+    assert sorted(p.name for p in work.glob("*.mcap")) == ["calibration.mcap", "second.mcap"]

@@ -3,8 +3,8 @@
 Protocol (the default :data:`STUDY`; every time is seconds after the flight's start):
 
 1. **Calibration flight**: an ordinary mission (the standard mission's loiter, survey legs,
-   figure-eights, climb and speed changes without doublets, multisines or throttle sweeps), light
-   turbulence, mean wind (-3, 4, 0) m/s, seed ``--seed``, 1590 s long.
+   figure-eights, climb and speed changes without doublets, multisines or throttle sweeps; it
+   loops), light turbulence, mean wind (-3, 4, 0) m/s, seed ``--seed``, 1590 s long.
 2. **Identification**: ``identify`` on its first 10 minutes (0-600 s) from the navigation
    solution (``--nav-source giinav``, the source a real user's log has: GiiNav's INS/GNSS
    solution over the log, never the simulator's truth), with ``identify``'s defaults; the
@@ -59,6 +59,10 @@ from vdm_estimator.sim.wind import WindConfig
 
 Span = tuple[float, float]  # (start [s], duration [s])
 Wind = tuple[float, float, float]
+
+
+class OutageCheckError(RuntimeError):
+    """The check cannot run as asked (a work folder of another check)."""
 
 
 @dataclass(frozen=True)
@@ -278,12 +282,30 @@ def _submit_or_cached(
     return pool.submit(fn, *args)
 
 
+def check_work_folder(work: Path, spec: PlatformSpec, seed: int, protocol: Protocol) -> None:
+    """Create ``work``, or check that what it holds was made for the same platform, seed and
+    protocol (its ``protocol.json``): reusing another check's flights would mix them up."""
+    work.mkdir(parents=True, exist_ok=True)
+    stamp = work / "protocol.json"
+    this = json.loads(json.dumps(
+        {"platform": spec.name, "seed": seed, "protocol": dataclasses.asdict(protocol)}
+    ))  # fmt: skip
+    if stamp.exists():
+        if json.loads(stamp.read_text()) != this:
+            raise OutageCheckError(
+                f"{work} holds the runs of another platform, seed or protocol ({stamp}); "
+                "give another --work"
+            )
+    else:
+        stamp.write_text(json.dumps(this, indent=2))
+
+
 def run_check(
     spec: PlatformSpec, seed: int, work: Path, jobs: int = 2, protocol: Protocol = STUDY
 ) -> dict[str, Any]:
     """Run the protocol for one platform and seed in ``work`` (reusing what is there); returns
     the result object (also written as ``work/outage_check.json``)."""
-    work.mkdir(parents=True, exist_ok=True)
+    check_work_folder(work, spec, seed, protocol)
     flights = {p.name: work / f"{p.name}.mcap" for p in protocol.flights}
     prior = resolve_config_path(spec.config)
     ctx = multiprocessing.get_context("fork")
@@ -318,7 +340,7 @@ def run_check(
                     submit(plan, label, prior)
         id_info = ident.result()
         for plan in protocol.flights:
-            submit(plan, "identified", Path(id_info["config"]))
+            submit(plan, "identified", work / "identified.yaml")
         results = {key: f.result() for key, f in runs.items()}
     out = assemble(spec, seed, protocol, id_info, results)
     (work / "outage_check.json").write_text(json.dumps(out, indent=2))
@@ -440,7 +462,8 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--seed", type=int, default=0, help="calibration flight seed (second: +100)")
     p.add_argument("--work", type=Path, default=None,
                    help="folder for flights and results, reused when present "
-                   "(default out/outage_check/PLATFORM/seedN)")  # fmt: skip
+                   "(default out/outage_check/PLATFORM/seedN, seedN-quick for --protocol "
+                   "quick)")  # fmt: skip
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--protocol", choices=tuple(PROTOCOLS), default="study",
                    help="study (default: the module docstring's) or quick (a smoke run: 80-s "
@@ -450,14 +473,20 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the check; prints the tables. 0 done (whatever the verdicts), 2 platform unavailable."""
+    """Run the check; prints the tables. 0 done (whatever the verdicts), 2 platform unavailable
+    or a work folder of another check."""
     spec = PLATFORMS[args.platform]
     if spec.model and jsbsim_aircraft_dir() is None:
         print(f"vdmnav outage-check: platform {spec.name} is skipped: it needs the jsbsim extra "
               "(pip install -e '.[jsbsim]')", file=sys.stderr)  # fmt: skip
         return 2
-    work = args.work or Path("out/outage_check") / spec.name / f"seed{args.seed}"
-    result = run_check(spec, args.seed, work, args.jobs, PROTOCOLS[args.protocol])
+    quick = "-quick" if args.protocol == "quick" else ""
+    work = args.work or Path("out/outage_check") / spec.name / f"seed{args.seed}{quick}"
+    try:
+        result = run_check(spec, args.seed, work, args.jobs, PROTOCOLS[args.protocol])
+    except OutageCheckError as exc:
+        print(f"vdmnav outage-check: {exc}", file=sys.stderr)
+        return 2
     print(markdown(result))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
