@@ -135,6 +135,7 @@ HEALTH_UNITS: dict[str, str] = {
     "airspeed_min": "m/s", "airspeed_max": "m/s", "alpha_max": "rad", "beta_max": "rad",
     "rate_max": "rad/s", "coef_sigmas": "-", "imu_nis_max": "-", "imu_reject_max": "-",
     "window_s": "s", "bound_m": "m", "bound_speed": "m/s", "reset_after_s": "s", "every": "-",
+    "pitot_scale_max": "-",
 }  # fmt: skip
 
 

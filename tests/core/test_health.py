@@ -3,7 +3,8 @@
 Unit checks of each flag on crafted states, then the issue's end-to-end demand: a filter fed
 deliberately wrong coefficients (signs flipped, 10x off) and a wrong elevator sign, or a pitot
 with a 3 m/s bias, never publishes a non-finite position nor one beyond 10 km + 50 m/s x the time
-since the last fix; the wrong model is flagged and reset from GiiNav.
+since the last fix; the wrong model is flagged and reset from GiiNav, the biased pitot flagged
+(advisory: no reset), a true pitot not. The pitot check itself: tests/core/test_pitot_check.py.
 """
 
 from __future__ import annotations
@@ -102,10 +103,41 @@ def test_imu_innovation_window_and_snapshot_roundtrip() -> None:
     assert not mon.check(8 * NS, x, False).flags & hm.IMU_INNOVATION
 
 
+def test_a_pitot_scale_error_raises_the_advisory_flag() -> None:
+    # Given 10 min of circles at 25 m/s in a 6 m/s wind, a pitot reading 12 % high
+    pl, x = _state()
+    mon = hm.HealthMonitor(hm.HealthLimits(every=1, reset_after_s=0.0), pl)
+    rng = np.random.default_rng(3)
+    R = np.array([[0.25]])
+    for i in range(6000):
+        t_ns = i * NS // 10
+        psi = 2.0 * math.pi * i / 600.0
+        v = 25.0 * np.array([math.cos(psi), math.sin(psi), 0.0]) + [4.0, -4.5, 0.0]
+        mon.on_sample("gnss_vel", t_ns, v, np.eye(3))
+        mon.on_sample("airspeed", t_ns + NS // 100, np.array([1.12 * 25.0 + rng.normal()]), R)
+    # Then the flag is raised, advisory: no reset
+    st = mon.check(600 * NS, x, False)
+    assert st.flags & hm.PITOT_SCALE and not st.reset_requested
+    assert abs(mon.pitot.scale - 0.12) < 0.02
+    # and it is part of the rolled-back state
+    other = hm.HealthMonitor(hm.HealthLimits(every=1), pl)
+    other.restore(mon.snapshot())
+    assert other.check(600 * NS, x, False).flags & hm.PITOT_SCALE
+
+
 @pytest.fixture(scope="module")
 def flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("health") / "short.mcap"
     write_flight(simulate("short", SimSettings(seed=5)), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def long_flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The short flight flown on to 180 s: the pitot check needs minutes to tell a 3 m/s bias
+    from the wind (its flag is first raised at 160 s, 95 s of GNSS velocity after the outage)."""
+    path = tmp_path_factory.mktemp("health") / "short180.mcap"
+    write_flight(simulate("short", SimSettings(seed=5, duration_s=180.0)), path)
     return path
 
 
@@ -130,17 +162,18 @@ def _biased_pitot(messages, bias: float):  # type: ignore[no-untyped-def]
         yield suffix, t, msg
 
 
-@pytest.mark.parametrize("case", ["wrong_model", "biased_pitot"])
-def test_wrong_model_stays_bounded_and_is_flagged(flight: Path, case: str) -> None:
+@pytest.mark.parametrize("case", ["wrong_model", "biased_pitot", "true_pitot"])
+def test_wrong_model_stays_bounded_and_is_flagged(flight: Path, long_flight: Path,
+                                                  case: str) -> None:  # fmt: skip
     # Given the short flight with a 20-s outage and a deliberately wrong filter
-    log = read_flight(flight)
+    log = read_flight(flight if case == "wrong_model" else long_flight)
     cfg = load_platform_config("tp2")
     msgs = log.messages()
     if case == "wrong_model":
         cfg = _wrong_coefficients(cfg)
     else:
         cfg = _with_pitot(cfg)
-        msgs = _biased_pitot(msgs, 3.0)
+        msgs = _biased_pitot(msgs, 3.0 if case == "biased_pitot" else 0.0)
     outages = outage_windows_ns(log.info.t0_ns, [(45.0, 20.0)])
     # When it navigates
     raw = run_navigation(msgs, cfg, outages)
@@ -158,6 +191,12 @@ def test_wrong_model_stays_bounded_and_is_flagged(flight: Path, case: str) -> No
     flagged = np.count_nonzero(raw["health"]) + len(raw["health_resets"])
     if case == "wrong_model":
         assert len(raw["health_resets"]) >= 1 and flagged > 0
-    # a 3 m/s pitot bias is not flagged: on this flight the wind and the drag/thrust
-    # coefficients absorb it (pitot NIS 0.50 against 0.47 unbiased; docs/estimator.md round 5),
-    # so what is asserted for it is the bound above
+    # A 3 m/s pitot bias (13 %) is flagged by the pitot check, a true pitot never; neither
+    # resets anything (the flag is advisory)
+    pitot = (raw["health"] & hm.PITOT_SCALE) != 0
+    if case == "biased_pitot":
+        assert pitot.any()
+    if case == "true_pitot":
+        assert not pitot.any()
+    if case != "wrong_model":
+        assert len(raw["health_resets"]) == 0

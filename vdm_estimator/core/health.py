@@ -10,6 +10,9 @@ PX4 EKF2 / ArduPilot EKF3 practice, applied to the VDM: every epoch the monitor 
   IMU's normalised innovation squared per degree of freedom and of its gate-rejection fraction;
   the same for each complementary sensor (pitot, baro, RPM), whose flag is advisory (a faulty
   aiding sensor is reported in the solution, it does not reset the filter);
+- **pitot scale**: an independent wind / scale-factor filter on GNSS velocity and the pitot
+  (``core/pitot_check.py``) flags a pitot whose scale is off by more than ``pitot_scale_max``
+  (advisory; a 3 m/s bias at 23 m/s is 13 %);
 - **position bound**: the distance from the last accepted GNSS fix must stay below
   ``bound_m + bound_speed * (t - t_fix)`` (10 km + 50 m/s x the time without fixes);
 - **numerical health**: the EKF's non-finite guard fired;
@@ -37,10 +40,11 @@ import numpy as np
 from shared import earth
 from shared.rotations import quat_to_dcm
 from vdm_estimator.core.model import Arr
+from vdm_estimator.core.pitot_check import PitotCheck, PitotCheckConfig
 
 #: flag bits of :attr:`HealthStatus.flags`
 (AIRSPEED, AIR_ANGLES, BODY_RATE, COEFFICIENTS, IMU_INNOVATION, POSITION_BOUND, NUMERIC,
- RUNAWAY, AIDING_INNOVATION) = (1 << i for i in range(9))  # fmt: skip
+ RUNAWAY, AIDING_INNOVATION, PITOT_SCALE) = (1 << i for i in range(10))  # fmt: skip
 FLAGS = {
     "airspeed": AIRSPEED,
     "air_angles": AIR_ANGLES,
@@ -51,11 +55,13 @@ FLAGS = {
     "numeric": NUMERIC,
     "runaway": RUNAWAY,
     "aiding_innovation": AIDING_INNOVATION,
+    "pitot_scale": PITOT_SCALE,
 }
-#: flags that count toward a reset; advisory: a faulty aiding sensor, and coefficients far from
+#: flags that count toward a reset; advisory: a faulty aiding sensor (its innovations, or a pitot
+#: scale factor beyond ``pitot_scale_max``: ``core/pitot_check.py``), and coefficients far from
 #: their priors (measured: a reset for it on rtf15 before the outage threw away 220 s of
 #: calibration, 394 -> 655 m; the run-away, bound and innovation checks catch a diverging model)
-ADVISORY = AIDING_INNOVATION | COEFFICIENTS
+ADVISORY = AIDING_INNOVATION | COEFFICIENTS | PITOT_SCALE
 RESET_FLAGS = sum(FLAGS.values()) & ~ADVISORY
 #: complementary sensors whose innovations are watched (GNSS innovations after an outage are
 #: expected to be large: the recovery policy handles those)
@@ -88,6 +94,7 @@ class HealthLimits:
     bound_speed: float = 50.0
     reset_after_s: float = 1.0
     every: int = 5  # plausibility checked every n-th epoch
+    pitot_scale_max: float = 0.06  # |pitot scale-factor error| (3 sigma of a 2 % pitot)
 
 
 @dataclass
@@ -117,6 +124,7 @@ class HealthMonitor:
         self._fix: tuple[int, float, float] | None = None  # t_ns, lat, lon of the last fix
         self._n_epoch = 0
         self._plaus = 0
+        self.pitot = PitotCheck(PitotCheckConfig(limit=limits.pitot_scale_max))
         self.bind(platform)
 
     def bind(self, platform: object) -> None:
@@ -150,6 +158,13 @@ class HealthMonitor:
             a = self._weight(None if t < 0 else t, t_ns)
             self._aid[sensor] = (m + a * (v - m), r + a * (float(not accepted) - r), t_ns)
 
+    def on_sample(self, sensor: str, t_ns: int, z: Arr, R: Arr) -> None:
+        """A measurement about to be fused: GNSS velocity and pitot feed the pitot check."""
+        if sensor == "gnss_vel":
+            self.pitot.on_gnss_velocity(t_ns, z)
+        elif sensor == "airspeed":
+            self.pitot.on_airspeed(t_ns, float(z[0]), math.sqrt(max(float(R[0, 0]), 0.0)))
+
     def _weight(self, t_prev: int | None, t_ns: int) -> float:
         dt = 0.01 if t_prev is None else max((t_ns - t_prev) * 1e-9, 0.0)
         return min(1.0, dt / self.limits.window_s)
@@ -176,6 +191,8 @@ class HealthMonitor:
         for m, r, _ in self._aid.values():
             if m > lim.imu_nis_max or r > lim.imu_reject_max:
                 flags |= AIDING_INNOVATION
+        if self.pitot.faulty():
+            flags |= PITOT_SCALE
         st.flags = flags
         if flags & RESET_FLAGS == 0:
             st.unhealthy_since_ns = None
@@ -219,6 +236,7 @@ class HealthMonitor:
         if not lim.airspeed_min <= V <= lim.airspeed_max:
             flags |= AIRSPEED
         if V > 1.0:
+            self.pitot.set_axial(float(v_air[0]) / V)
             alpha = math.atan2(float(v_air[2]), float(v_air[0]))
             beta = math.asin(max(-1.0, min(1.0, float(v_air[1]) / V)))
             if abs(alpha) > lim.alpha_max or abs(beta) > lim.beta_max:
@@ -237,11 +255,12 @@ class HealthMonitor:
         st = self.status
         return (self._imu_nis, self._imu_rej, self._t_imu, self._fix, self._n_epoch,
                 self._plaus, st.flags, st.unhealthy_since_ns, st.reset_requested,
-                tuple(self._aid.items()))  # fmt: skip
+                tuple(self._aid.items()), self.pitot.snapshot())  # fmt: skip
 
     def restore(self, snap: tuple[object, ...]) -> None:
         """Restore what :meth:`snapshot` returned."""
         (self._imu_nis, self._imu_rej, self._t_imu, self._fix, self._n_epoch, self._plaus,
-         flags, since, reset, aid) = snap  # type: ignore[assignment]  # fmt: skip
+         flags, since, reset, aid, pitot) = snap  # type: ignore[assignment]  # fmt: skip
+        self.pitot.restore(pitot)  # type: ignore[arg-type]
         self._aid = dict(aid)  # type: ignore[call-overload]
         self.status = HealthStatus(flags, since, reset)  # type: ignore[arg-type]

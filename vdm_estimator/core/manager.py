@@ -375,6 +375,8 @@ class ResourceManager:
         for s in self.streams.values():
             s.nis = math.nan
             for t, smp in s.buffer.between(lo, lo + self.period_ns):
+                if self.health is not None:
+                    self.health.on_sample(s.sensor.name, t, smp.z, smp.R)
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
                 s.nis = r.nis
                 if self.health is not None:
