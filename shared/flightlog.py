@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from mcap.data_stream import RecordBuilder
 from mcap.records import Channel, Schema
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
 from shared import flightlog_codec as codec
 from shared import keys
@@ -41,6 +41,14 @@ __all__ = ["FlightInfo", "FlightLog", "FlightLogError", "FlightLogWriter", "read
 MESSAGE_ENCODING = "msgpack"
 SCHEMA_ENCODING = "jsonschema"
 CHUNK_SIZE = 256 * 1024  # bytes before compression; a damaged chunk loses at most this much
+#: the summary's indexes: chunk, attachment and metadata indexes, no per-message indexes. The
+#: writer holds every chunk's index in memory until ``close`` (the summary is written last), and
+#: a message index costs one entry per channel per chunk: with the recorder's flush every 0.5 s
+#: that was 1.4 kB per chunk, 0.17 MB a minute of growth (measured in-process: 2 400 flushes of
+#: 300 messages on 12 channels; the 30-min soak's recorder +0.12-0.15 MB/min); without them
+#: 0.4 kB, 0.05 MB/min, bounded by ``--rotate-min``. Message indexes are optional in MCAP: our
+#: reader scans chunks, the ``mcap`` library's and Foxglove's readers seek by chunk index.
+INDEX_TYPES = IndexType.ALL & ~IndexType.MESSAGE
 MAX_ERRORS = 200  # further problems are counted in one last line
 
 
@@ -64,7 +72,8 @@ class FlightLogWriter:
             self._file = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         except OSError as exc:
             raise FlightLogError(f"{self.path}: cannot create: {exc.strerror}") from exc
-        self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._mcap = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD,
+                           index_types=INDEX_TYPES)  # fmt: skip
         self._mcap.start(profile="", library="vdmnav")
         self._mcap.add_metadata(METADATA_NAME, info_to_metadata(info, vehicle))
         self._schemas: dict[str, int] = {}

@@ -18,7 +18,7 @@ from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
-from shared.flightlog import CHUNK_SIZE
+from shared.flightlog import CHUNK_SIZE, INDEX_TYPES
 from shared.flightlog_info import FlightLogError
 from shared.flightlog_mcap import MAGIC, scan_bytes
 from shared.messages import MessageError
@@ -58,7 +58,9 @@ def repair(src: Path, out: Path) -> RepairReport:
     except OSError as exc:
         raise FlightLogError(f"{out}: cannot create: {exc.strerror}") from exc
     with f:
-        w = Writer(f, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
+        w = Writer(
+            f, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD, index_types=INDEX_TYPES
+        )
         w.start(profile="", library="vdmnav log repair")
         for m in scan.metadata:
             w.add_metadata(m.name, m.metadata)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
 
 from flightlog.samples import T0, samples
 from shared import flightlog_codec as codec
@@ -121,6 +123,33 @@ def test_out_of_order_writes_come_back_in_log_time_order(tmp_path: Path) -> None
     assert times == sorted(times) and len(merged) == 2 * n + 3
     only = list(log.messages([keys.BARO, "absent"]))
     assert [s for s, _, _ in only] == [keys.BARO] * 3
+
+
+def test_flushed_chunks_carry_chunk_indexes_but_no_message_indexes(tmp_path: Path) -> None:
+    # Given a log written as the recorder writes it: many small flushed chunks, three channels
+    path = tmp_path / "f.mcap"
+    with FlightLogWriter(path, INFO) as w:
+        for k in range(40):
+            for i in range(25):
+                t = T0 + (25 * k + i) * 10_000_000
+                w.write(keys.IMU, m.ImuSample(t, "i", (0.0, 0.0, -9.8), (0.0, 0.0, 0.0), 0.01))
+                w.write(keys.BARO, m.Baro(t, "b", float(i), 1.0))
+            w.write(keys.GNSS_POS, m.GnssPos(t, "g", (0.1, 0.2, 3.0), (1.0, 1.0, 1.0)))
+            w.flush()
+    # Then the summary indexes every chunk, no message index records were written (their
+    # entries, one per channel per chunk, were the writer's memory growth), and both the mcap
+    # library's seeking reader and ours read every message in log-time order
+    with path.open("rb") as fh:
+        summary = make_reader(fh).get_summary()
+        assert summary is not None and len(summary.chunk_indexes) == 40
+        assert all(ci.message_index_offsets == {} for ci in summary.chunk_indexes)
+        fh.seek(0)
+        times = [msg.log_time for _, _, msg in make_reader(fh).iter_messages(log_time_order=True)]
+    assert len(times) == 40 * 51 and times == sorted(times)
+    with path.open("rb") as fh:
+        kinds = {type(r).__name__ for r in StreamReader(fh).records}
+    assert "MessageIndex" not in kinds and "ChunkIndex" in kinds
+    assert len(list(read_flight(path).messages())) == 40 * 51
 
 
 def test_codec_matches_reference() -> None:
