@@ -359,9 +359,11 @@ def diagnose(meta: dict[str, Any], requested: Sequence[str], produced: set[str])
             for s, v in st.items() if v.get("accepted", 0) + v.get("rejected", 0)
         )  # fmt: skip
         flagged = ", ".join(f"{k} {100 * v:.0f} %" for k, v in h["flags"].items() if v > 0)
+        held = "".join(f"; {s} withheld {v['withheld']}/{v['received']} (not validated)"
+                       for s, v in st.items() if v.get("withheld", 0))  # fmt: skip
         print(f"navigate: {name}: health resets {len(h['resets'])}, guard resets "
               f"{h['guard_resets']}, unhealthy {100 * h['unhealthy_fraction']:.1f} % of "
-              f"{h['epochs']} epochs ({flagged or 'no flag'}); gate rejections {rej}",
+              f"{h['epochs']} epochs ({flagged or 'no flag'}); gate rejections {rej}{held}",
               file=sys.stderr)  # fmt: skip
         if h["unhealthy_fraction"] > UNHEALTHY_FAIL:
             problems.append(f"{name} unhealthy {100 * h['unhealthy_fraction']:.0f} % of the flight")

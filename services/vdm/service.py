@@ -116,7 +116,7 @@ class VdmService(Service):
         self._held_since: float | None = None
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
-                     "recovered", "health_resets", "stale_init"):  # fmt: skip
+                     "recovered", "health_resets", "stale_init", "withheld"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -378,6 +378,7 @@ class VdmService(Service):
             self.counters["missed"] = sum(s.missed for s in st)
             self.counters["gated"] = sum(s.rejected for s in st)  # innovation-gate rejections
             self.counters["recovered"] = sum(s.recovered for s in st)  # rejection resets
+            self.counters["withheld"] = sum(s.withheld for s in st)  # a sensor held faulty
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
             recovered = sum(s.recovered for s in st)

@@ -188,15 +188,17 @@ def test_wrong_model_stays_bounded_and_is_flagged(flight: Path, long_flight: Pat
         d = earth.lla_to_ned(lla[k], fixes[i][1])
         assert math.hypot(d[0], d[1]) < 10_000.0 + 50.0 * (t[k] - ft[i]) / NS
     # And the wrong model was noticed (flags raised; the wrong dynamics reset from GiiNav)
-    flagged = np.count_nonzero(raw["health"]) + len(raw["health_resets"])
     if case == "wrong_model":
+        flagged = np.count_nonzero(raw["health"]) + len(raw["health_resets"])
         assert len(raw["health_resets"]) >= 1 and flagged > 0
+        return
     # A 3 m/s pitot bias (13 %) is flagged by the pitot check, a true pitot never; neither
-    # resets anything (the flag is advisory)
+    # resets anything (the flag is advisory). The VDM fuses the pitot only once the check has
+    # validated it: the biased one never, the true one from about two minutes on
     pitot = (raw["health"] & hm.PITOT_SCALE) != 0
+    st = raw["stats_full"]["airspeed"]
+    assert len(raw["health_resets"]) == 0
     if case == "biased_pitot":
-        assert pitot.any()
-    if case == "true_pitot":
-        assert not pitot.any()
-    if case != "wrong_model":
-        assert len(raw["health_resets"]) == 0
+        assert pitot.any() and st["withheld"] == st["received"] > 1000
+    else:
+        assert not pitot.any() and 0 < st["withheld"] < st["received"] - 100

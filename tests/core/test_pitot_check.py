@@ -40,15 +40,17 @@ def test_a_wrong_scale_is_learnt_and_flagged(k_true: float) -> None:
     check = PitotCheck()
     _fly(check, k_true)
     assert abs(check.scale - k_true) < 0.02
-    assert check.faulty()
+    assert check.faulty() and not check.validated()
     assert check.n_updates > 300  # about one a second
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-def test_a_true_pitot_is_not_flagged(seed: int) -> None:
+def test_a_true_pitot_is_not_flagged_and_is_validated_once_converged(seed: int) -> None:
     check = PitotCheck()
+    _fly(check, 0.0, seconds=20, seed=seed)
+    assert not check.validated()  # sigma_k still near its prior: not yet
     _fly(check, 0.0, seed=seed)
-    assert abs(check.scale) < 0.02 and not check.faulty()
+    assert abs(check.scale) < 0.02 and not check.faulty() and check.validated()
 
 
 def test_the_angle_of_attack_is_not_a_scale_error() -> None:

@@ -12,7 +12,8 @@ PX4 EKF2 / ArduPilot EKF3 practice, applied to the VDM: every epoch the monitor 
   aiding sensor is reported in the solution, it does not reset the filter);
 - **pitot scale**: an independent wind / scale-factor filter on GNSS velocity and the pitot
   (``core/pitot_check.py``) flags a pitot whose scale is off by more than ``pitot_scale_max``
-  (advisory; a 3 m/s bias at 23 m/s is 13 %);
+  (a 3 m/s bias at 23 m/s is 13 %); advisory (no reset); the VDM fuses the pitot only while
+  the check has validated it (:meth:`HealthMonitor.admits`);
 - **position bound**: the distance from the last accepted GNSS fix must stay below
   ``bound_m + bound_speed * (t - t_fix)`` (10 km + 50 m/s x the time without fixes);
 - **numerical health**: the EKF's non-finite guard fired;
@@ -164,6 +165,11 @@ class HealthMonitor:
             self.pitot.on_gnss_velocity(t_ns, z)
         elif sensor == "airspeed":
             self.pitot.on_airspeed(t_ns, float(z[0]), math.sqrt(max(float(R[0, 0]), 0.0)))
+
+    def admits(self, sensor: str) -> bool:
+        """May ``sensor``'s sample be fused? The pitot only while its scale check has it
+        validated (converged and inside the limit; counted ``withheld`` otherwise)."""
+        return sensor != "airspeed" or self.pitot.validated()
 
     def _weight(self, t_prev: int | None, t_ns: int) -> float:
         dt = 0.01 if t_prev is None else max((t_ns - t_prev) * 1e-9, 0.0)

@@ -377,6 +377,10 @@ class ResourceManager:
             for t, smp in s.buffer.between(lo, lo + self.period_ns):
                 if self.health is not None:
                     self.health.on_sample(s.sensor.name, t, smp.z, smp.R)
+                    if not self.health.admits(s.sensor.name):
+                        s.timer.stats.withheld += int(not smp.fused)
+                        smp.fused = True
+                        continue
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
                 s.nis = r.nis
                 if self.health is not None:

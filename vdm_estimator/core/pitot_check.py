@@ -27,7 +27,12 @@ with sigma 0.01 after a turn on rtf15 seed 2 and gated the right answer out; wit
 holds k -0.045 +- 0.009 against the true -0.037). An update whose NIS exceeds ``gate_nis`` is
 skipped. The factor is *faulty* when it is beyond the limit by more than ``n_sigma`` of its
 sigmas, ``|k| - limit > n_sigma * sigma_k`` (a one-sided test of "the error exceeds the limit",
-advisory flag ``pitot_scale``); the limit 0.06 is 3 sigma of a 2 % pitot.
+advisory flag ``pitot_scale``); the limit 0.06 is 3 sigma of a 2 % pitot. The pitot is
+*validated* (:meth:`PitotCheck.validated`, the VDM fuses it only then) once ``sigma_k`` is down
+to ``admit_sigma`` and ``|k|`` is inside the limit: fused from the start, a 3 m/s bias had been
+absorbed by the wind and the coefficients before any flag could be raised, and withholding it
+from the flag on left them wrong (off13 seed 0, 2-min outage: 181 m fused throughout, 172 m
+withheld from the flag, 86 m without a pitot).
 
 Units SI; times in ns (the filter's clock). The check never changes the VDM's state.
 """
@@ -60,6 +65,7 @@ class PitotCheckConfig:
     min_airspeed: float = 5.0  # [m/s] below: on the ground or stalled, no update
     limit: float = 0.06  # [-] |k| beyond this (and n_sigma sigmas) is a fault
     n_sigma: float = 2.0
+    admit_sigma: float = 0.025  # [-] validated once sigma_k is below this and |k| <= limit
 
 
 def _correlated(dt: float, tau: float) -> float:
@@ -152,6 +158,13 @@ class PitotCheck:
         """|k| beyond the limit by more than ``n_sigma`` sigmas."""
         c = self.cfg
         return self.started and abs(self.scale) - c.limit > c.n_sigma * self.scale_sigma
+
+    def validated(self) -> bool:
+        """The scale is known (``sigma_k <= admit_sigma``) and inside the limit: the pitot may
+        be fused (PX4's ``airspeed_validated``: an airspeed is used once it has passed its
+        checks, not until it fails them)."""
+        c = self.cfg
+        return self.started and self.scale_sigma <= c.admit_sigma and abs(self.scale) <= c.limit
 
     # ------------------------------------------------------------------ rollback
     def snapshot(self) -> tuple[object, ...]:
