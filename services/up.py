@@ -4,12 +4,14 @@ Starts, as subprocesses, the onboard router, then the recorder, GCS bridge (writ
 with ``--rerun-serve [HOST:]PORT`` also serving the live view there: the address is checked and
 the viewer command printed first), time sync, GiiNav and the VDM estimator connected to it;
 waits for their liveliness tokens; then ingest replaying a flight or flying the live simulator
-(``--sim SCENARIO``) at ``--speed``. While it runs, a child that dies is restarted with
-back-off, and one that keeps dying fails ``up`` (``services.supervise``; ingest, whose end is
-the replay's, is not restarted: a non-zero exit of it fails ``up``). ``--no-record`` starts no
-recorder. Ctrl-C / SIGTERM stops everything (SIGTERM to each, in reverse start order, router
-last). With ``--exit-after-replay`` it stops by itself once the replay is over and the
-estimators have drained their inboxes.
+(``--sim SCENARIO``) at ``--speed``, or reading a real autopilot over MAVLink (``--mavlink
+ENDPOINT``, until stopped; with ``--gps-input coasting|always`` the VDM solution goes back to
+it as ``GPS_INPUT``, at most ``--gps-input-rate`` a second). While it runs, a child that dies
+is restarted with back-off, and one that keeps dying fails ``up`` (``services.supervise``;
+ingest, whose end is the replay's, is not restarted: a non-zero exit of it fails ``up``).
+``--no-record`` starts no recorder. Ctrl-C / SIGTERM stops everything (SIGTERM to each, in
+reverse start order, router last). With ``--exit-after-replay`` it stops by itself once the
+replay is over and the estimators have drained their inboxes.
 
 Security as deployed (default): the router runs ``deploy/zenoh/onboard-router.json5`` (mutual
 TLS, access control by certificate name) with its onboard listener on ``tls/127.0.0.1:<port>``
@@ -38,6 +40,7 @@ from typing import Any
 import zenoh
 
 from services.gcs_bridge.serve_address import ServeAddress, add_rerun_serve, announce
+from services.ingest.gps_input import DEFAULT_RATE_HZ, WHEN
 from services.supervise import GiveUp, RestartBook, RestartPolicy
 from shared import keys
 from shared.messages import Status, decode
@@ -62,7 +65,7 @@ class GraphOptions:
     """What ``up`` starts. ``cc``: ``sync`` (ingest sends raw commands, time sync re-tags them)
     or ``log`` (ingest replays the log's GPS-time commands; no time-sync process)."""
 
-    flight: Path | None  # flight log ingest replays (None: the live simulator, ``sim``)
+    flight: Path | None  # flight log ingest replays (None: ``sim`` or ``mavlink``)
     out_dir: Path
     speed: float = 1.0
     port: int = 7447
@@ -81,21 +84,60 @@ class GraphOptions:
     recorder: bool = True  # start the recorder (``--no-record``: not)
     rerun_serve: ServeAddress | None = None  # where the GCS bridge serves the live view
     restart: RestartPolicy = field(default_factory=RestartPolicy)
+    mavlink: str | None = None  # pymavlink URL ingest reads the autopilot on (a live source)
+    gps_input: str | None = None  # with mavlink: the VDM solution to it (``WHEN``; None: never)
+    gps_input_rate: float | None = None  # its messages a second at most (None: ingest's, 5)
 
     def __post_init__(self) -> None:
-        if (self.flight is None) == (self.sim is None):
-            raise ValueError("up: give a flight log to replay or a --sim scenario (one of them)")
+        self._check_source()
+        self._check_gps_input()
         if self.tls and self.ground_port == 0:
             self.ground_port = free_port()
         if self.certs is None:
             self.certs = self.out_dir / "certs"
 
+    def _check_source(self) -> None:
+        """Exactly one source: FLIGHT, ``sim`` or ``mavlink`` (ValueError naming them)."""
+        given = [n for n, v in (("FLIGHT", self.flight), ("--sim", self.sim),
+                                ("--mavlink", self.mavlink)) if v is not None]  # fmt: skip
+        what = "a flight log to replay, a --sim scenario or --mavlink ENDPOINT"
+        if not given:
+            raise ValueError(f"up: give {what}")
+        if len(given) > 1:
+            raise ValueError(f"up: give one of {what}, not {' and '.join(given)}")
+        if self.mavlink is not None and self.cc == "log":
+            raise ValueError("up: --cc log needs a flight log (the MAVLink source sends raw "
+                             "commands, re-tagged by time sync: --cc sync)")  # fmt: skip
+
+    def _check_gps_input(self) -> None:
+        """``gps_input`` and its rate only with ``mavlink``, the rate only with ``gps_input``."""
+        for opt, v in (("--gps-input", self.gps_input), ("--gps-input-rate", self.gps_input_rate)):
+            if v is not None and self.mavlink is None:
+                raise ValueError(f"up: {opt} needs the MAVLink source (--mavlink ENDPOINT)")
+        if self.gps_input_rate is not None and self.gps_input is None:
+            raise ValueError("up: --gps-input-rate needs --gps-input coasting|always")
+        if self.gps_input is not None and self.gps_input not in WHEN:
+            raise ValueError(f"up: --gps-input must be one of {', '.join(WHEN)}")
+        if self.gps_input_rate is not None and not self.gps_input_rate > 0:
+            raise ValueError(f"up: --gps-input-rate must be > 0, got {self.gps_input_rate:g}")
+
     def source_args(self) -> list[str]:
-        """Ingest's source options: ``--replay FLIGHT`` or ``--sim SCENARIO --seed N``."""
+        """Ingest's source options: ``--replay FLIGHT``, ``--sim SCENARIO --seed N`` or
+        ``--mavlink ENDPOINT`` (and the ``--gps-input`` options)."""
+        if self.mavlink is not None:
+            return ["--mavlink", self.mavlink, *self.gps_input_args()]
         if self.sim is None:
             return ["--replay", str(self.flight)]
         dur = [] if self.duration_s is None else ["--duration", f"{self.duration_s:g}"]
         return ["--sim", self.sim, "--seed", str(self.seed), *dur]
+
+    def gps_input_args(self) -> list[str]:
+        """Ingest's ``--gps-input WHEN [--gps-input-rate HZ]`` (none without ``gps_input``)."""
+        if self.gps_input is None:
+            return []
+        rate = self.gps_input_rate
+        rated = [] if rate is None else ["--gps-input-rate", f"{rate:g}"]
+        return ["--gps-input", self.gps_input, *rated]
 
     @property
     def endpoint(self) -> str:
@@ -398,18 +440,15 @@ class Graph:
 def add_parser(subparsers: Any) -> None:
     """``vdmnav up``."""
     p = subparsers.add_parser("up", help="start the whole service graph on loopback")
-    p.add_argument("flight", type=Path, nargs="?", help="flight log (.mcap) for ingest to replay")
-    p.add_argument("--sim", metavar="SCENARIO", help="fly the live simulator instead (e.g. rtf15)")
-    p.add_argument("--seed", type=int, default=0, help="live simulator seed (default 0)")
-    p.add_argument("--duration", type=float, help="live simulator duration [s] (the scenario's)")
-    p.add_argument("--speed", type=float, default=1.0, help="replay speed (default 1)")
+    _add_source_args(p)
     p.add_argument("-o", "--out-dir", type=Path, default=Path("up_out"), help="outputs, logs")
     p.add_argument("--port", type=int, default=7447, help="router port on 127.0.0.1")
     p.add_argument("--platform", help="platform config (default: the --sim scenario's, else tp2)")
     p.add_argument("--vehicle", default=keys.DEFAULT_VEHICLE, help="vehicle id")
     p.add_argument("--cc", choices=("sync", "log"), default="sync",
                    help="commands re-tagged by time sync (sync) or the log's (log)")  # fmt: skip
-    p.add_argument("--exit-after-replay", action="store_true", help="stop when the replay ends")
+    p.add_argument("--exit-after-replay", action="store_true",
+                   help="stop when the replay ends (not with --mavlink)")  # fmt: skip
     p.add_argument("--nice", type=int, default=0,
                    help="niceness of router, ingest, time sync, GiiNav, VDM (e.g. -10; < 0 needs "
                         "root or CAP_SYS_NICE)")  # fmt: skip
@@ -425,23 +464,52 @@ def add_parser(subparsers: Any) -> None:
     p.set_defaults(func=run)
 
 
+def _add_source_args(p: argparse.ArgumentParser) -> None:
+    """What ingest is fed by: FLIGHT, ``--sim`` or ``--mavlink`` (one of them), and its options."""
+    p.add_argument("flight", type=Path, nargs="?", help="flight log (.mcap) for ingest to replay")
+    p.add_argument("--sim", metavar="SCENARIO", help="fly the live simulator instead (e.g. rtf15)")
+    p.add_argument("--seed", type=int, default=0, help="live simulator seed (default 0)")
+    p.add_argument("--duration", type=float, help="live simulator duration [s] (the scenario's)")
+    p.add_argument("--speed", type=float, default=1.0, help="replay speed (default 1)")
+    p.add_argument("--mavlink", metavar="ENDPOINT",
+                   help="read a real autopilot over MAVLink instead (pymavlink URL, e.g. "
+                        "udpin:0.0.0.0:14550); runs until stopped")  # fmt: skip
+    p.add_argument("--gps-input", choices=WHEN,
+                   help="--mavlink: send the VDM solution to the autopilot as GPS_INPUT while "
+                        "the VDM is coasting, or always (default: never)")  # fmt: skip
+    p.add_argument("--gps-input-rate", type=float, metavar="HZ",
+                   help=f"--gps-input: at most HZ messages a second "
+                        f"(default {DEFAULT_RATE_HZ:g})")  # fmt: skip
+
+
+def graph_options(args: argparse.Namespace) -> GraphOptions:
+    """The parsed ``vdmnav up`` arguments as :class:`GraphOptions` (ValueError, KeyError for an
+    unknown scenario, OSError for a bad ``--rerun-serve``: refused before anything starts)."""
+    if args.exit_after_replay and args.mavlink:
+        raise ValueError("up: --exit-after-replay with --mavlink: a MAVLink link has no end to "
+                         "wait for (Ctrl-C / SIGTERM stops the graph)")  # fmt: skip
+    o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
+                     args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
+                     sim=args.sim, seed=args.seed, duration_s=args.duration,
+                     tls=not args.no_tls, certs=args.certs,
+                     recorder=not args.no_record, extra=qgc_extra(args.qgc),
+                     rerun_serve=args.rerun_serve, mavlink=args.mavlink,
+                     gps_input=args.gps_input, gps_input_rate=args.gps_input_rate)  # fmt: skip
+    announce(o.rerun_serve, "up")
+    return o
+
+
 def run(args: argparse.Namespace) -> int:
     """Entry of ``vdmnav up``: run until Ctrl-C/SIGTERM (or the replay's end)."""
+    try:
+        o = graph_options(args)
+    except (ValueError, KeyError, OSError) as exc:
+        print(f"vdmnav up: {exc}", file=sys.stderr)
+        return 2
     logging.basicConfig(level=logging.INFO, format="%(asctime)s up %(levelname)s %(message)s")
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    try:
-        o = GraphOptions(args.flight, args.out_dir, args.speed, args.port, args.vehicle,
-                         args.platform or _default_platform(args.sim), args.cc, nice=args.nice,
-                         sim=args.sim, seed=args.seed, duration_s=args.duration,
-                         tls=not args.no_tls, certs=args.certs,
-                         recorder=not args.no_record, extra=qgc_extra(args.qgc),
-                         rerun_serve=args.rerun_serve)  # fmt: skip
-        announce(o.rerun_serve, "up")
-    except (ValueError, KeyError, OSError) as exc:
-        print(f"vdmnav up: {exc}", file=sys.stderr)
-        return 2
     with Graph(o) as g:
         g.start(stop)
         print(f"up: graph on {o.endpoint}; logs in {o.out_dir}; Ctrl-C stops")
