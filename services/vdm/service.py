@@ -378,7 +378,7 @@ class VdmService(Service):
             self.counters["missed"] = sum(s.missed for s in st)
             self.counters["gated"] = sum(s.rejected for s in st)  # innovation-gate rejections
             self.counters["recovered"] = sum(s.recovered for s in st)  # rejection resets
-            self.counters["withheld"] = sum(s.withheld for s in st)  # a sensor held faulty
+            self.counters["withheld"] = sum(s.withheld for s in st)  # pitot samples not validated
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
             recovered = sum(s.recovered for s in st)

@@ -113,8 +113,8 @@ def test_a_pitot_scale_error_raises_the_advisory_flag() -> None:
         t_ns = i * NS // 10
         psi = 2.0 * math.pi * i / 600.0
         v = 25.0 * np.array([math.cos(psi), math.sin(psi), 0.0]) + [4.0, -4.5, 0.0]
-        mon.on_sample("gnss_vel", t_ns, v, np.eye(3))
-        mon.on_sample("airspeed", t_ns + NS // 100, np.array([1.12 * 25.0 + rng.normal()]), R)
+        mon.admit("gnss_vel", t_ns, v, np.eye(3))
+        mon.admit("airspeed", t_ns + NS // 100, np.array([1.12 * 25.0 + rng.normal()]), R)
     # Then the flag is raised, advisory: no reset
     st = mon.check(600 * NS, x, False)
     assert st.flags & hm.PITOT_SCALE and not st.reset_requested

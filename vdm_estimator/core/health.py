@@ -13,7 +13,7 @@ PX4 EKF2 / ArduPilot EKF3 practice, applied to the VDM: every epoch the monitor 
 - **pitot scale**: an independent wind / scale-factor filter on GNSS velocity and the pitot
   (``core/pitot_check.py``) flags a pitot whose scale is off by more than ``pitot_scale_max``
   (a 3 m/s bias at 23 m/s is 13 %); advisory (no reset); the VDM fuses the pitot only while
-  the check has validated it (:meth:`HealthMonitor.admits`);
+  the check has validated it (:meth:`HealthMonitor.admit`);
 - **position bound**: the distance from the last accepted GNSS fix must stay below
   ``bound_m + bound_speed * (t - t_fix)`` (10 km + 50 m/s x the time without fixes);
 - **numerical health**: the EKF's non-finite guard fired;
@@ -159,17 +159,16 @@ class HealthMonitor:
             a = self._weight(None if t < 0 else t, t_ns)
             self._aid[sensor] = (m + a * (v - m), r + a * (float(not accepted) - r), t_ns)
 
-    def on_sample(self, sensor: str, t_ns: int, z: Arr, R: Arr) -> None:
-        """A measurement about to be fused: GNSS velocity and pitot feed the pitot check."""
+    def admit(self, sensor: str, t_ns: int, z: Arr, R: Arr) -> bool:
+        """A measurement about to be fused (GNSS velocity and pitot feed the pitot check): may
+        it be? The pitot only while its scale check has it validated (converged and inside the
+        limit; the manager counts it ``withheld`` otherwise); every other sensor, yes."""
         if sensor == "gnss_vel":
             self.pitot.on_gnss_velocity(t_ns, z)
         elif sensor == "airspeed":
             self.pitot.on_airspeed(t_ns, float(z[0]), math.sqrt(max(float(R[0, 0]), 0.0)))
-
-    def admits(self, sensor: str) -> bool:
-        """May ``sensor``'s sample be fused? The pitot only while its scale check has it
-        validated (converged and inside the limit; counted ``withheld`` otherwise)."""
-        return sensor != "airspeed" or self.pitot.validated()
+            return self.pitot.validated()
+        return True
 
     def _weight(self, t_prev: int | None, t_ns: int) -> float:
         dt = 0.01 if t_prev is None else max((t_ns - t_prev) * 1e-9, 0.0)

@@ -375,12 +375,11 @@ class ResourceManager:
         for s in self.streams.values():
             s.nis = math.nan
             for t, smp in s.buffer.between(lo, lo + self.period_ns):
-                if self.health is not None:
-                    self.health.on_sample(s.sensor.name, t, smp.z, smp.R)
-                    if not self.health.admits(s.sensor.name):
-                        s.timer.stats.withheld += int(not smp.fused)
-                        smp.fused = True
-                        continue
+                if self.health is not None and not self.health.admit(s.sensor.name, t, smp.z,
+                                                                     smp.R):  # fmt: skip
+                    s.timer.stats.withheld += int(not smp.fused)
+                    smp.fused = True
+                    continue
                 r = self.ekf.update(s.sensor, smp.z, smp.R, u, s.y, s.H)
                 s.nis = r.nis
                 if self.health is not None:

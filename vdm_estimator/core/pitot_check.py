@@ -110,7 +110,8 @@ class PitotCheck:
         if self._t is not None and t_ns - self._t < c.every_s * NS:
             return
         a_n, a_e = v[1] - self.x[0], v[2] - self.x[1]
-        speed = self.axial * math.sqrt(a_n * a_n + a_e * a_e + v[3] * v[3])
+        Va = math.sqrt(a_n * a_n + a_e * a_e + v[3] * v[3])  # air-relative speed
+        speed, k, ax = self.axial * Va, self.x[2], self.axial  # its body-x share: the pitot's
         if speed < c.min_airspeed:
             return
         if not self.started:  # the first sample sets the wind along the track
@@ -118,12 +119,10 @@ class PitotCheck:
             self._t, self.started = t_ns, True
             return
         dt = (t_ns - (self._t or t_ns)) / NS
-        self._predict(t_ns)
-        a_n, a_e = v[1] - self.x[0], v[2] - self.x[1]
-        Va = math.sqrt(a_n * a_n + a_e * a_e + v[3] * v[3])
-        V, k, ax = self.axial * Va, self.x[2], self.axial
-        y = tas - (1.0 + k) * V
-        H = np.array([-(1.0 + k) * ax * a_n / Va, -(1.0 + k) * ax * a_e / Va, V])
+        self._predict(dt)
+        self._t = t_ns
+        y = tas - (1.0 + k) * speed
+        H = np.array([-(1.0 + k) * ax * a_n / Va, -(1.0 + k) * ax * a_e / Va, speed])
         R = sigma * sigma + c.gust_sigma * c.gust_sigma * _correlated(dt, c.gust_length_m / Va)
         PH = self.P @ H
         S = float(H @ PH) + R
@@ -135,14 +134,13 @@ class PitotCheck:
         self.P = IKH @ self.P @ IKH.T + R * np.outer(K, K)  # Joseph form
         self.n_updates += 1
 
-    def _predict(self, t_ns: int) -> None:
-        """Random walks of the wind and the scale factor up to ``t_ns``."""
-        dt = (t_ns - (self._t or t_ns)) / NS
+    def _predict(self, dt: float) -> None:
+        """Random walks of the wind and the scale factor over ``dt`` [s] (the state does not
+        move: only ``P`` grows)."""
         c = self.cfg
         self.P[0, 0] += c.wind_rw * c.wind_rw * dt
         self.P[1, 1] += c.wind_rw * c.wind_rw * dt
         self.P[2, 2] += c.scale_rw * c.scale_rw * dt
-        self._t = t_ns
 
     # ------------------------------------------------------------------ outputs
     @property
