@@ -20,7 +20,15 @@ import numpy as np
 import numpy.typing as npt
 
 from shared import keys
-from shared.messages import Airspeed, ControlCommand, GnssPos, GnssVel, ImuSample, Message
+from shared.messages import (
+    Airspeed,
+    Baro,
+    ControlCommand,
+    GnssPos,
+    GnssVel,
+    ImuSample,
+    Message,
+)
 from shared.progress import ProgressFn, add_quiet_argument
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.config_model import check_model
@@ -152,10 +160,12 @@ def run_navigation(
     rec = _Recorder()
     sigmas = GnssSigmas(cfg)
     pitot = cfg.sensors["airspeed"].enabled  # a disabled sensor is used by nobody
+    baro_on = "baro" in cfg.sensors and cfg.sensors["baro"].enabled
     rm: ResourceManager | None = None
     u_last: Arr | None = None
     omega_last: Sequence[float] | None = None
     tas_last: float | None = None
+    baro_last: float | None = None  # aligns the VDM's baro offset at the hand-over
     t_wall0 = time.perf_counter()
     now = 0
     resets: list[tuple[int, int]] = []  # (t_ns, health flags) of each health reset
@@ -177,13 +187,16 @@ def run_navigation(
                 omega_last = msg.omega_b  # to an array at the hand-over
             if isinstance(msg, Airspeed):
                 tas_last = msg.tas_mps
+            if isinstance(msg, Baro) and baro_on:
+                baro_last = msg.h_m
             if rm is not None and STREAMS[suffix] in rm.streams:
                 z, R = rm.streams[STREAMS[suffix]].sensor.measurement(msg)
                 rm.push_measurement(STREAMS[suffix], msg.t_ns, z, R)
         if rm is None and u_last is not None and gii.aligned and gii.ready_for_vdm():
             init = gii.initial_state_for_vdm()
             w_last = None if omega_last is None else np.array(omega_last)
-            rm = build_vdm(cfg, init, u_last, w_last, tas_last, vdm_sensors, reduce_after_s)
+            rm = build_vdm(cfg, init, u_last, w_last, tas_last, vdm_sensors, reduce_after_s,
+                           baro_h=baro_last)  # fmt: skip
             rm.on_epoch = rec.on_epoch
         if rm is not None and suffix in STREAMS:  # commands never complete an epoch alone
             t = time.perf_counter()
@@ -197,7 +210,7 @@ def run_navigation(
                 w_last = None if omega_last is None else np.array(omega_last)
                 old = rm
                 rm = reset_vdm(old, cfg, gii.initial_state_for_vdm(), u_last, w_last, tas_last,
-                               vdm_sensors, reduce_after_s)  # fmt: skip
+                               vdm_sensors, reduce_after_s, baro_last)  # fmt: skip
                 rm.on_epoch = rec.on_epoch
                 rec.n_health_resets += 1
                 resets.append((old.t_ns, hs.flags))

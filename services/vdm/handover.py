@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.messages import Airspeed, ControlCommand, ImuSample, Message
+from shared.messages import Airspeed, Baro, ControlCommand, ImuSample, Message
 from shared.messages_init import VdmInit
 from vdm_estimator.giinav.navigator import VdmInitialState
 
@@ -29,6 +29,7 @@ class Handover:
     omega_b: np.ndarray | None
     tas: float | None
     after: list[Item]
+    baro_h: float | None = None
 
 
 def initial_state(m: VdmInit) -> VdmInitialState:
@@ -49,8 +50,8 @@ def split_at_handover(items: Sequence[Item], t_ns: int) -> Handover:
     Returns what the offline runner had seen when GiiNav's rule held right after the IMU sample
     stamped ``t_ns``, chosen by stamp (commands arrive from another process, so their arrival
     order relative to the sensors varies): the last command stamped ``<= t_ns``, the gyro of
-    the cut IMU sample, the last airspeed stamped ``< t_ns``; and the samples after the cut in
-    arrival order (all of them if there is no such IMU sample)."""
+    the cut IMU sample, the last airspeed and baro stamped ``< t_ns``; and the samples after
+    the cut in arrival order (all of them if there is no such IMU sample)."""
     cut = -1
     for i in range(len(items) - 1, -1, -1):
         m = items[i][1]
@@ -59,12 +60,14 @@ def split_at_handover(items: Sequence[Item], t_ns: int) -> Handover:
             break
     u0 = _latest(items, ControlCommand, t_ns)
     tas = _latest(items, Airspeed, t_ns - 1)
+    baro = _latest(items, Baro, t_ns - 1)
     imu = items[cut][1] if cut >= 0 else None
     return Handover(
         None if not isinstance(u0, ControlCommand) else np.array(u0.u, dtype=np.float64),
         np.array(imu.omega_b) if isinstance(imu, ImuSample) else None,
         tas.tas_mps if isinstance(tas, Airspeed) else None,
         list(items[cut + 1 :]),
+        baro.h_m if isinstance(baro, Baro) else None,
     )
 
 

@@ -11,11 +11,14 @@ Sources of each block (``docs/estimator.md``):
 - gyro bias: the conventional estimate, its sigma capped at ``filter.init.bias_w_sigma_max``
   (``vdm_estimator/tuning.py``);
 - wind: the conventional filter's wind estimate if it has one; else from an airspeed sample,
-  ``w_n = v_n - R_nb [TAS, 0, 0]`` with sigma ``init.wind_sigma``; else zero with that sigma.
+  ``w_n = v_n - R_nb [TAS, 0, 0]`` with sigma ``init.wind_sigma``; else zero with that sigma;
+- baro offset: aligned to a baro sample when there is one (:func:`_align_baro`), else zero with
+  sigma ``sensors.baro.bias_sigma_m``.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Protocol
 
 import numpy as np
@@ -65,11 +68,13 @@ def initial_state(
     u: Arr,
     omega_b: Arr | None = None,
     tas: float | None = None,
+    baro_h: float | None = None,
 ) -> tuple[Arr, Arr]:
     """Initial nominal state (n_x,) and error covariance (n_dx, n_dx) of ``platform``.
 
-    ``u`` is the latest command (n_u,), ``omega_b`` the latest gyro sample [rad/s] and ``tas`` a
-    true-airspeed sample [m/s] (both optional).
+    ``u`` is the latest command (n_u,), ``omega_b`` the latest gyro sample [rad/s], ``tas`` a
+    true-airspeed sample [m/s] and ``baro_h`` a barometric height [m] (all optional; the last
+    aligns the baro offset, :func:`_align_baro`).
     """
     L, cfg = platform.layout, platform.cfg
     P_nav = np.asarray(nav.covariance, dtype=np.float64)
@@ -104,10 +109,30 @@ def initial_state(
         x[L.sx("coef")] = [prior[n].value for n in names]
         P[L.sdx("coef"), L.sdx("coef")] = np.diag([prior[n].sigma ** 2 for n in names])
     _init_wind(platform, nav, x, P, tas)
-    sb = L.sdx("baro_bias")
-    P[sb, sb] = baro_bias_sigmas(cfg)[0] ** 2  # offset 0: learnt from GNSS while aided
+    _align_baro(platform, x, P, baro_h)
     _cap_block(P, L.sdx("bias_w"), platform.tuning.init.bias_w_sigma_max)
     return x, 0.5 * (P + P.T)
+
+
+def _align_baro(platform: VdmPlatform, x: Arr, P: Arr, baro_h: float | None) -> None:
+    """The baro offset state ``b`` (``baro = h + b``). Without a baro sample: 0 with the
+    configured ``bias_sigma_m``, learnt from GNSS while aided. With one (``z``, noise ``sigma_m``),
+    aligned to it as PX4 EKF2 does at start: ``b = z - h`` with the exact covariance of that
+    difference, ``db = dd + n`` (``d`` the down error): ``Cov(b, .) = Cov(d, .)`` and
+    ``Var(b) = Var(d) + sigma_m^2``. A pressure altitude is off the ellipsoidal height by the
+    geoid (within +-100 m) and the day's QNH (tens of metres); with the offset at 0 +- 10 m
+    every baro sample of such a log fell outside the gate and the baro was never fused."""
+    L, cfg = platform.layout, platform.cfg
+    sb = L.sdx("baro_bias")
+    baro = cfg.sensors.get("baro")
+    if baro_h is None or not math.isfinite(baro_h) or baro is None:
+        P[sb, sb] = baro_bias_sigmas(cfg)[0] ** 2
+        return
+    d, b = platform.down_dx, sb.start
+    x[L.sx("baro_bias")] = baro_h - x[L.sx("pos")][2]
+    P[b, :] = P[d, :]
+    P[:, b] = P[:, d]
+    P[b, b] = P[d, d] + float(np.ravel(baro.noise["sigma_m"])[0]) ** 2
 
 
 def _init_wind(

@@ -71,14 +71,16 @@ def build_vdm(
     sensors: tuple[str, ...] | None = None,
     reduce_after_s: float | None = None,
     command_spec: StreamSpec = COMMAND_SPEC,
+    baro_h: float | None = None,
 ) -> ResourceManager:
-    """A running VDM filter initialised at ``nav.t_ns`` (epoch 0) in the full layout.
+    """A running VDM filter initialised at ``nav.t_ns`` (epoch 0) in the full layout
+    (``core/initialise.py``; ``baro_h``, the latest barometric height, aligns the baro offset).
 
     The switch to the reduced layout is scheduled ``reduce_after_s`` (default: the config's
     ``filter.reduce_after_s``; negative: never) after initialisation.
     """
     full = load_platform(cfg, reduced=False)
-    x0, P0 = initial_state(full, nav, u0, omega_b, tas)
+    x0, P0 = initial_state(full, nav, u0, omega_b, tas, baro_h)
     warm_up(full, x0)
     f = cfg.filter
     sens = build_sensors(cfg, sensors)
@@ -111,6 +113,32 @@ def build_vdm(
 MAX_CARRIED_WIND = 40.0
 
 
+#: a baro offset larger than this is not carried over a health reset [m]
+MAX_CARRIED_BARO = 1000.0
+
+
+def _idx(sl: slice) -> Arr:
+    return np.arange(sl.start, sl.stop)
+
+
+def _carry(old: ResourceManager, new: ResourceManager, blocks: tuple[str, ...],
+           limit: float) -> bool:  # fmt: skip
+    """Copy ``blocks`` (value and joint covariance, decorrelated from the rest) from the old
+    filter into the new one if they are finite and below ``limit``; whether they were."""
+    lo, ln = old.ekf.platform.layout, new.ekf.platform.layout  # type: ignore[attr-defined]
+    ix_o, ix_n = (np.concatenate([_idx(L.sx(b)) for b in blocks]) for L in (lo, ln))
+    id_o, id_n = (np.concatenate([_idx(L.sdx(b)) for b in blocks]) for L in (lo, ln))
+    v, Pv = old.ekf.x[ix_o], old.ekf.P[np.ix_(id_o, id_o)]
+    if not (np.isfinite(v).all() and np.isfinite(Pv).all() and np.abs(v).max() < limit):
+        return False
+    ekf = new.ekf
+    ekf.x[ix_n] = v
+    ekf.P[id_n, :] = 0.0
+    ekf.P[:, id_n] = 0.0
+    ekf.P[np.ix_(id_n, id_n)] = Pv
+    return True
+
+
 def reset_vdm(
     old: ResourceManager,
     cfg: PlatformConfig,
@@ -120,27 +148,20 @@ def reset_vdm(
     tas: float | None = None,
     sensors: tuple[str, ...] | None = None,
     reduce_after_s: float | None = None,
+    baro_h: float | None = None,
 ) -> ResourceManager:
     """Health reset (``core/health.py``): a new filter initialised in the air from the
     conventional solution ``nav``, as at the hand-over (coefficients back to their priors),
     keeping the old filter's wind and mean wind with their covariance when they are finite and
-    plausible (the conventional filter has no air-relative information to give them back)."""
-    rm = build_vdm(cfg, nav, u0, omega_b, tas, sensors, reduce_after_s)
-    lo, ln = old.ekf.platform.layout, rm.ekf.platform.layout  # type: ignore[attr-defined]
-    xo, Po = old.ekf.x, old.ekf.P
-    ix_o = np.r_[lo.sx("wind"), lo.sx("wind_mean")]
-    ix_n = np.r_[ln.sx("wind"), ln.sx("wind_mean")]
-    id_o = np.r_[lo.sdx("wind"), lo.sdx("wind_mean")]
-    id_n = np.r_[ln.sdx("wind"), ln.sdx("wind_mean")]
-    w, Pw = xo[ix_o], Po[np.ix_(id_o, id_o)]
-    if np.isfinite(w).all() and np.isfinite(Pw).all() and np.abs(w).max() < MAX_CARRIED_WIND:
-        ekf = rm.ekf
-        ekf.x[ix_n] = w
-        ekf.P[id_n, :] = 0.0
-        ekf.P[:, id_n] = 0.0
-        ekf.P[np.ix_(id_n, id_n)] = Pw
-        ekf.mark_good()
-        rm.history.save(0, ekf.x, ekf.P)
+    plausible (the conventional filter has no air-relative information to give them back), and
+    its baro offset (learnt while aided: aligned to a coasting conventional height instead, it
+    would lock that height's error in)."""
+    rm = build_vdm(cfg, nav, u0, omega_b, tas, sensors, reduce_after_s, baro_h=baro_h)
+    carried = _carry(old, rm, ("wind", "wind_mean"), MAX_CARRIED_WIND)
+    carried |= _carry(old, rm, ("baro_bias",), MAX_CARRIED_BARO)
+    if carried:
+        rm.ekf.mark_good()
+        rm.history.save(0, rm.ekf.x, rm.ekf.P)
     return rm
 
 
