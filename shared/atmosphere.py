@@ -12,6 +12,9 @@ RHO0 = 1.225
 #: ``g / (R L) - 1``
 LAPSE_PER_M = 2.25577e-5
 EXPONENT = 4.2559
+#: ISA sea-level pressure [Pa] and the pressure exponent ``g / (R L)`` (= EXPONENT + 1)
+P0_PA = 101325.0
+PRESSURE_EXPONENT = EXPONENT + 1.0
 #: heights outside the troposphere model are clamped to this range [m]
 H_MIN, H_MAX = -1000.0, 11000.0
 
@@ -28,3 +31,9 @@ def isa_density_slope(h_m: float, rho0: float = RHO0) -> float:
     if not (H_MIN < h_m < H_MAX):
         return 0.0
     return float(-rho0 * EXPONENT * LAPSE_PER_M * (1.0 - LAPSE_PER_M * h_m) ** (EXPONENT - 1.0))
+
+
+def pressure_altitude(p_pa: float) -> float:
+    """ISA pressure altitude [m] of a static pressure [Pa] (the standard 1013.25 hPa datum, as
+    autopilots report it; its offset from the ellipsoidal height is the VDM's baro offset)."""
+    return float((1.0 - (p_pa / P0_PA) ** (1.0 / PRESSURE_EXPONENT)) / LAPSE_PER_M)

@@ -1,11 +1,12 @@
 """PX4 over MAVLink (pymavlink, UDP) as the ingest source.
 
 Reads HIGHRES_IMU or SCALED_IMU, GPS_RAW_INT, SERVO_OUTPUT_RAW or ACTUATOR_OUTPUT_STATUS,
-SYSTEM_TIME and TIMESYNC (conversions in :mod:`services.ingest.px4`). Clock pairs (from
-SYSTEM_TIME by default, or from our TIMESYNC round trips with ``clock: timesync``) are published
-on ``time/sync`` and feed a local clock model that stamps the sensors in GPS time; samples that
-arrive before the model is valid are counted as ``unsynced`` and dropped. Commands go out on
-``autopilot/cc/raw`` in autopilot time (the time-sync service re-tags them).
+HIGHRES_IMU's pressure fields or SCALED_PRESSURE (baro and airspeed, at most ``air_rate_hz``
+each, default 20), SYSTEM_TIME and TIMESYNC (conversions in :mod:`services.ingest.px4`). Clock
+pairs (from SYSTEM_TIME by default, or from our TIMESYNC round trips with ``clock: timesync``)
+are published on ``time/sync`` and feed a local clock model that stamps the sensors in GPS
+time; samples that arrive before the model is valid are counted as ``unsynced`` and dropped.
+Commands go out on ``autopilot/cc/raw`` in autopilot time (the time-sync service re-tags them).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from services.ingest.gps_input import DEFAULT_RATE_HZ, GpsInputFeed
 from services.time_sync.rls import ClockModel
 from shared import keys
 from shared.gpstime import gps_now_ns, unix_us_to_gps_ns
-from shared.messages import ControlCommandRaw, Message, TimeSync
+from shared.messages import Airspeed, Baro, ControlCommandRaw, Message, TimeSync
 
 if TYPE_CHECKING:
     from services.ingest.service import Ingest
@@ -52,6 +53,9 @@ class Px4Link:
         )
         self.unwrap = px4.Unwrapper()
         self.last_imu_ap_ns: int | None = None
+        rate = float(svc.config.get("air_rate_hz", 20.0))
+        self.air_period_ns = round(1e9 / rate) if rate > 0 else 0
+        self.last_air_ns = {keys.BARO: -(2**62), keys.AIRSPEED: -(2**62)}
         self.next_timesync = time.monotonic()
         for name in ("mav_received", "unsynced", "clock_pairs"):
             svc.counters[name] = 0
@@ -104,6 +108,10 @@ class Px4Link:
             self.on_imu(m, kind)
         elif kind == "GPS_RAW_INT":
             self.on_gps(m)
+        elif kind == "SCALED_PRESSURE":
+            t = self._gps(int(m.time_boot_ms) * 10**6)
+            if t is not None:
+                self.on_air(*px4.scaled_pressure_air(m, t))
         elif kind in ("SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS"):
             t_ap = (
                 self.unwrap.unwrap(int(m.time_usec))
@@ -136,6 +144,15 @@ class Px4Link:
             return
         msg = px4.imu_highres(m, t, dt) if kind == "HIGHRES_IMU" else px4.imu_scaled(m, t, dt)
         self._emit(keys.IMU, msg)
+        if kind == "HIGHRES_IMU":
+            self.on_air(*px4.highres_air(m, t))
+
+    def on_air(self, baro: Baro | None, tas: Airspeed | None) -> None:
+        """Baro and airspeed samples, each stream thinned to ``air_rate_hz``."""
+        for suffix, msg in ((keys.BARO, baro), (keys.AIRSPEED, tas)):
+            if msg is not None and msg.t_ns - self.last_air_ns[suffix] >= self.air_period_ns:
+                self.last_air_ns[suffix] = msg.t_ns
+                self._emit(suffix, msg)
 
     def on_gps(self, m: Any) -> None:
         """GNSS position and velocity."""

@@ -7,7 +7,13 @@ are specific force in body FRD (m/s^2; SCALED_IMU in milli-g), rates rad/s (SCAL
 mrad/s); GPS_RAW_INT gives lat/lon [degE7], height [mm] (ellipsoidal when ``alt_ellipsoid`` is
 set, else MSL), horizontal speed and course only (vertical velocity published as 0 with a
 5 m/s sigma); servo PWM is normalised as throttle ``(pwm-1000)/1000`` and surfaces
-``(pwm-1500)/500``.
+``(pwm-1500)/500``. Air data: HIGHRES_IMU's pressure fields (those its ``fields_updated`` marks)
+and SCALED_PRESSURE (hPa) give a baro (the pressure altitude, ISA on the 1013.25 hPa datum: its
+offset from the ellipsoidal height is the VDM's baro offset state) and, from the differential
+pressure, a true airspeed ``sqrt(2 dp / rho)`` with ``rho`` the ISA density at the pressure
+altitude (the messages' temperatures are the sensors' own, not the air's; 10 K off would move
+the airspeed by 1.7 %, inside what the pitot check validates). VFR_HUD carries no time stamp
+and is not used.
 """
 
 from __future__ import annotations
@@ -16,12 +22,18 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from shared.atmosphere import isa_density, pressure_altitude
 from shared.gpstime import unix_us_to_gps_ns
-from shared.messages import GnssPos, GnssVel, ImuSample
+from shared.messages import Airspeed, Baro, GnssPos, GnssVel, ImuSample
 
 MILLI_G = 9.80665e-3
 UNIX_EPOCH_US_MIN = 10**15  # anything larger is a UNIX-epoch stamp, not time since boot
 SOURCE = "px4"
+#: HIGHRES_IMU ``fields_updated`` bits (MAVLink HIGHRES_IMU_UPDATED_FLAGS)
+ABS_PRESSURE, DIFF_PRESSURE, PRESSURE_ALT = 0x200, 0x400, 0x800
+HPA = 100.0  # Pa per hPa
+#: the sigma fields of these messages: none, so the config's sigmas apply
+NO_SIGMA = 0.0
 
 # TP2 (conventional) on PX4's default fixed-wing outputs: 1 aileron, 2 elevator, 3 throttle,
 # 4 rudder. Entries: (1-based channel, "throttle" | "surface"); order = the platform's u.
@@ -125,3 +137,37 @@ def system_time_pair(msg: Any) -> tuple[int, int] | None:
     if msg.time_unix_usec < UNIX_EPOCH_US_MIN:
         return None
     return int(msg.time_boot_ms) * 1_000_000, unix_us_to_gps_ns(int(msg.time_unix_usec))
+
+
+AirData = tuple[Baro | None, Airspeed | None]
+
+
+def _air(t_ns: int, h: float | None, dp_hpa: float | None) -> AirData:
+    if h is None or not math.isfinite(h):
+        return None, None
+    baro = Baro(t_ns, SOURCE, h, NO_SIGMA)
+    if dp_hpa is None or not math.isfinite(dp_hpa):
+        return baro, None
+    tas = math.sqrt(2.0 * max(dp_hpa, 0.0) * HPA / isa_density(h))
+    return baro, Airspeed(t_ns, SOURCE, tas, NO_SIGMA)
+
+
+def highres_air(msg: Any, t_ns: int) -> AirData:
+    """HIGHRES_IMU's pressure fields -> (baro, airspeed), each None where not updated."""
+    upd = int(getattr(msg, "fields_updated", 0))
+    h: float | None = None
+    if upd & PRESSURE_ALT:
+        h = float(msg.pressure_alt)
+    elif upd & ABS_PRESSURE and msg.abs_pressure > 0:
+        h = pressure_altitude(float(msg.abs_pressure) * HPA)
+    dp = float(msg.diff_pressure) if upd & DIFF_PRESSURE else None
+    return _air(t_ns, h, dp)
+
+
+def scaled_pressure_air(msg: Any, t_ns: int) -> AirData:
+    """SCALED_PRESSURE (hPa) -> (baro, airspeed); a differential pressure of exactly 0 is an
+    autopilot without a pitot (no airspeed)."""
+    if not msg.press_abs > 0:
+        return None, None
+    dp = float(msg.press_diff)
+    return _air(t_ns, pressure_altitude(float(msg.press_abs) * HPA), dp if dp != 0.0 else None)

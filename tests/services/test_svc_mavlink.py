@@ -10,6 +10,7 @@ from datetime import UTC, datetime, timedelta
 from typing import Any
 
 os.environ.setdefault("MAVLINK20", "1")  # PX4 speaks MAVLink 2; pymavlink reads this at import
+import numpy as np
 import pytest
 import zenoh
 from pymavlink import mavutil  # noqa: E402
@@ -17,7 +18,8 @@ from svc_helpers import free_port, query_status, spawn_service, stop_service, wa
 
 from services.ingest import px4
 from shared import keys
-from shared.messages import ControlCommandRaw, GnssPos, ImuSample, TimeSync, decode
+from shared.atmosphere import isa_density
+from shared.messages import Airspeed, Baro, ControlCommandRaw, GnssPos, ImuSample, TimeSync, decode
 
 BOOT0_US = 5_000_000
 UTC0_US = 1_700_000_000_300_000
@@ -25,6 +27,32 @@ UTC0_US = 1_700_000_000_300_000
 EPOCH_S = (datetime(1980, 1, 6, tzinfo=UTC) - datetime(1970, 1, 1, tzinfo=UTC)).days * 86_400
 GPS0_NS = UTC0_US * 1000 - EPOCH_S * 10**9 + 18 * 10**9
 N_IMU = 200
+#: air data in HIGHRES_IMU: the static pressure of 500 m (ISA) and the dynamic one of 25 m/s
+P_500_HPA = 954.61
+DP_HPA = 0.5 * isa_density(500.0) * 25.0**2 / 100.0
+AIR_FIELDS = px4.ABS_PRESSURE | px4.DIFF_PRESSURE  # pressure_alt not marked: computed
+
+
+def test_pressure_conversions() -> None:
+    # SCALED_PRESSURE (hPa): the baro is the ISA pressure altitude, the pitot sqrt(2 dp / rho)
+    sp = mavutil.mavlink.MAVLink_scaled_pressure_message(1000, P_500_HPA, DP_HPA, 2150)
+    baro, tas = px4.scaled_pressure_air(sp, 7)
+    assert isinstance(baro, Baro) and baro.h_m == pytest.approx(500.0, abs=0.1)
+    assert isinstance(tas, Airspeed) and tas.tas_mps == pytest.approx(25.0, abs=0.01)
+    assert baro.t_ns == tas.t_ns == 7 and baro.sigma_m == 0.0  # the config's sigma applies
+    # a differential pressure of exactly 0: no pitot fitted; no static pressure: nothing
+    no_pitot = mavutil.mavlink.MAVLink_scaled_pressure_message(1000, P_500_HPA, 0.0, 2150)
+    assert px4.scaled_pressure_air(no_pitot, 7)[1] is None
+    assert px4.scaled_pressure_air(mavutil.mavlink.MAVLink_scaled_pressure_message(
+        1000, 0.0, DP_HPA, 2150), 7) == (None, None)  # fmt: skip
+    # HIGHRES_IMU: only the fields its fields_updated marks; a marked pressure_alt is taken
+    hi = mavutil.mavlink.MAVLink_highres_imu_message(
+        0, 0, 0, -9.8, 0, 0, 0, 0, 0, 0, P_500_HPA, DP_HPA, 321.0, 40.0, px4.PRESSURE_ALT
+    )
+    baro, tas = px4.highres_air(hi, 7)
+    assert baro is not None and baro.h_m == 321.0 and tas is None
+    hi.fields_updated = 0
+    assert px4.highres_air(hi, 7) == (None, None)
 
 
 def test_system_time_pair_is_gps_time_from_1980() -> None:
@@ -68,7 +96,9 @@ def feed_px4(conn: Any, got_timesync: list[int]) -> None:
                 v_acc=3000,
                 vel_acc=300,
             )
-        conn.mav.highres_imu_send(t_us, 0.1, 0.0, -9.8, 0.01, 0.02, 0.03, 0, 0, 0, 0, 0, 0, 0, 0)
+        conn.mav.highres_imu_send(
+            t_us, 0.1, 0.0, -9.8, 0.01, 0.02, 0.03, 0, 0, 0, P_500_HPA, DP_HPA, 0, 40, AIR_FIELDS
+        )
         if k % 2 == 0:
             conn.mav.servo_output_raw_send(t_us % 2**32, 0, 1500, 1600, 1700, 1400, 0, 0, 0, 0)
         while (m := conn.recv_match(blocking=False)) is not None:
@@ -126,3 +156,14 @@ def test_px4_peer_feeds_ingest(session: zenoh.Session, router_endpoint: str) -> 
     assert isinstance(cc, ControlCommandRaw) and cc.t_ap_ns == BOOT0_US * 1000
     assert cc.u == (pytest.approx(0.7), pytest.approx(0.0), pytest.approx(0.2), pytest.approx(-0.2))
     assert timesync  # ingest asked the autopilot for a TIMESYNC round trip
+    # the pressure fields of the 100-Hz HIGHRES_IMU: baro and airspeed thinned to 20 Hz, each
+    # stamped with its IMU sample
+    for suffix, value in ((keys.BARO, 500.0), (keys.AIRSPEED, 25.0)):
+        air = got[suffix]
+        assert len(imu) // 5 - 2 <= len(air) <= len(imu) // 5 + 2
+        stamps = {m.t_ns for m in imu}
+        assert all(m.t_ns in stamps for m in air)
+        assert np.diff([m.t_ns for m in air]).min() >= 50_000_000
+        for m in air:
+            v = m.h_m if isinstance(m, Baro) else m.tas_mps
+            assert v == pytest.approx(value, abs=0.1)

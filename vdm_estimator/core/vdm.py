@@ -6,6 +6,7 @@ This is what the estimator service and the offline runner both call (same code p
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.ekf import EKF
@@ -117,8 +118,8 @@ MAX_CARRIED_WIND = 40.0
 MAX_CARRIED_BARO = 1000.0
 
 
-def _idx(sl: slice) -> Arr:
-    return np.arange(sl.start, sl.stop)
+def _idx(sl: slice) -> npt.NDArray[np.intp]:
+    return np.arange(sl.start, sl.stop, dtype=np.intp)
 
 
 def _carry(old: ResourceManager, new: ResourceManager, blocks: tuple[str, ...],
