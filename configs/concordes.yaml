@@ -72,6 +72,7 @@ lever_arms:
 sensors:
   imu:
     sigma_f: {value: 0.25, unit: m/s^2, min: 0, max: 50, description: "accelerometer observation noise (vibration-dominated)", source: "tuned; STIM318 VRW 0.06 m/s/sqrt(h) is far smaller"}
+    model_sigma_f: {value: 0.968, unit: m/s^2, min: 0, max: 50, description: "the force model's error in the accelerometer rows (they compare the measured specific force with the model's): R = sigma_f^2 + model_sigma_f^2", source: "measured (docs/estimator.md round 10): a total of 1.0 against the sensor's 0.25 alone, over 12 outages of 11 flights (ours and JSBSim c172p) mean 547 -> 350 m; the a-priori coefficients' 20-50 % sigmas put the cruise force model 1-4 m/s^2 off"}
     sigma_w: {value: 0.002, unit: rad/s, min: 0, max: 1, description: "gyro observation noise", source: "tuned; STIM318 ARW 0.15 deg/sqrt(h)"}
     period_s: {value: 0.01, unit: s, min: 0.0001, max: 1, description: "expected IMU period at the filter", source: "100 Hz"}
     wait_s: {value: 0.02, unit: s, min: 0, max: 5, description: "waiting time for late IMU data", source: "chosen"}

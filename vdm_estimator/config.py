@@ -336,7 +336,7 @@ def generic_coefficients(kind: str) -> tuple[CoefficientPrior, ...]:
 
 #: noise keys of each sensor section and their units
 SENSOR_NOISE: dict[str, dict[str, str]] = {
-    "imu": {"sigma_f": "m/s^2", "sigma_w": "rad/s"},
+    "imu": {"sigma_f": "m/s^2", "model_sigma_f": "m/s^2", "sigma_w": "rad/s"},
     "gnss_pos": {"sigma_ned": "m"},
     "gnss_vel": {"sigma_n": "m/s"},
     "baro": {"sigma_m": "m"},

@@ -18,7 +18,16 @@ from vdm_estimator.sensors.base import GeneratedSensor
 
 
 class Imu(GeneratedSensor):
-    """z = [f_b (m/s^2), omega_b (rad/s)]; R = diag(sigma_f^2 x3, sigma_w^2 x3)."""
+    """z = [f_b (m/s^2), omega_b (rad/s)]; R = diag((sigma_f^2 + model_sigma_f^2) x3,
+    sigma_w^2 x3).
+
+    The accelerometer rows compare the measured specific force with the *model's* (eq. (17):
+    the aerodynamic and propulsive forces of the state's air data and coefficients), so their
+    error is the sensor's (``sigma_f``, vibration) plus the force model's (``model_sigma_f``).
+    The gyro rows measure the body-rate state itself: the sensor's noise only. With the
+    sensor's noise alone the filter took every 10-ms sample as evidence that its model's force
+    was exact and bent the air-relative velocity, the angle of attack and the coefficients to
+    fit it (docs/estimator.md, round 10)."""
 
     name = "imu"
     dim = 6
@@ -30,6 +39,6 @@ class Imu(GeneratedSensor):
         """(z, R) of an :class:`ImuSample`."""
         self.check(msg)
         if self._R is None:
-            s = np.concatenate([self.noise("sigma_f", 3), self.noise("sigma_w", 3)])
-            self._R = np.diag(s * s)
+            f2 = self.noise("sigma_f", 3) ** 2 + self.noise("model_sigma_f", 3) ** 2
+            self._R = np.diag(np.concatenate([f2, self.noise("sigma_w", 3) ** 2]))
         return np.array([*msg.f_b, *msg.omega_b], dtype=np.float64), self._R
