@@ -160,7 +160,6 @@ def run_navigation(
     rec = _Recorder()
     sigmas = GnssSigmas(cfg)
     pitot = cfg.sensors["airspeed"].enabled  # a disabled sensor is used by nobody
-    baro_on = "baro" in cfg.sensors and cfg.sensors["baro"].enabled
     rm: ResourceManager | None = None
     u_last: Arr | None = None
     omega_last: Sequence[float] | None = None
@@ -187,7 +186,7 @@ def run_navigation(
                 omega_last = msg.omega_b  # to an array at the hand-over
             if isinstance(msg, Airspeed):
                 tas_last = msg.tas_mps
-            if isinstance(msg, Baro) and baro_on:
+            if isinstance(msg, Baro):
                 baro_last = msg.h_m
             if rm is not None and STREAMS[suffix] in rm.streams:
                 z, R = rm.streams[STREAMS[suffix]].sensor.measurement(msg)

@@ -25,6 +25,7 @@ from typing import Any
 from shared.atmosphere import isa_density, pressure_altitude
 from shared.gpstime import unix_us_to_gps_ns
 from shared.messages import Airspeed, Baro, GnssPos, GnssVel, ImuSample
+from vdm_estimator.sensor_sigma import NO_SIGMA  # the messages carry none: the config's applies
 
 MILLI_G = 9.80665e-3
 UNIX_EPOCH_US_MIN = 10**15  # anything larger is a UNIX-epoch stamp, not time since boot
@@ -32,8 +33,6 @@ SOURCE = "px4"
 #: HIGHRES_IMU ``fields_updated`` bits (MAVLink HIGHRES_IMU_UPDATED_FLAGS)
 ABS_PRESSURE, DIFF_PRESSURE, PRESSURE_ALT = 0x200, 0x400, 0x800
 HPA = 100.0  # Pa per hPa
-#: the sigma fields of these messages: none, so the config's sigmas apply
-NO_SIGMA = 0.0
 
 # TP2 (conventional) on PX4's default fixed-wing outputs: 1 aileron, 2 elevator, 3 throttle,
 # 4 rudder. Entries: (1-based channel, "throttle" | "surface"); order = the platform's u.

@@ -51,7 +51,7 @@ import numpy as np
 import zenoh
 
 from services.vdm.arrival import ArrivalLatency
-from services.vdm.handover import Handover, Item, initial_state, split_at_handover
+from services.vdm.handover import Item, initial_state, split_at_handover
 from services.vdm.output import (
     DEFAULT_LATENCY,
     GNSS_STREAMS,
@@ -198,11 +198,11 @@ class VdmService(Service):
         nav = initial_state(self.init)
         if self.retired is not None:  # health reset: carry the wind over (core.vdm.reset_vdm)
             rm = reset_vdm(self.retired, self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None,
-                           self.reduce_after, self.baro_h(ho))  # fmt: skip
+                           self.reduce_after, ho.baro_h)  # fmt: skip
             self.retired = None
         else:
             rm = build_vdm(self.cfg, nav, ho.u0, ho.omega_b, ho.tas, None, self.reduce_after,
-                           baro_h=self.baro_h(ho))  # fmt: skip
+                           baro_h=ho.baro_h)  # fmt: skip
         rm.on_epoch = self._on_epoch
         rm.allow_recovery = self.agreement
         self.rm = rm
@@ -217,11 +217,6 @@ class VdmService(Service):
         for suffix, msg in ho.after:
             self.feed(suffix, msg)
         self.flush()
-
-    def baro_h(self, ho: Handover) -> float | None:
-        """The hand-over's baro height when the baro is fused (it aligns the baro offset)."""
-        baro = self.cfg.sensors.get("baro")
-        return ho.baro_h if baro is not None and baro.enabled else None
 
     def feed(self, suffix: str, msg: Message) -> None:
         """Push one sample into the resource manager (:meth:`flush` steps it)."""

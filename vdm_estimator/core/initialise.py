@@ -26,6 +26,7 @@ import numpy as np
 from shared.rotations import quat_to_dcm
 from vdm_estimator.core.model import Arr
 from vdm_estimator.platforms.base import VdmPlatform, actuator_steady_state, baro_bias_sigmas
+from vdm_estimator.sensor_sigma import config_sigma
 
 
 class ConventionalState(Protocol):
@@ -116,7 +117,8 @@ def initial_state(
 
 def _align_baro(platform: VdmPlatform, x: Arr, P: Arr, baro_h: float | None) -> None:
     """The baro offset state ``b`` (``baro = h + b``). Without a baro sample: 0 with the
-    configured ``bias_sigma_m``, learnt from GNSS while aided. With one (``z``, noise ``sigma_m``),
+    configured ``bias_sigma_m``, learnt from GNSS while aided (so too when the baro is not
+    fused). With one (``z``, noise ``sigma_m``),
     aligned to it as PX4 EKF2 does at start: ``b = z - h`` with the exact covariance of that
     difference, ``db = dd + n`` (``d`` the down error): ``Cov(b, .) = Cov(d, .)`` and
     ``Var(b) = Var(d) + sigma_m^2``. A pressure altitude is off the ellipsoidal height by the
@@ -125,14 +127,14 @@ def _align_baro(platform: VdmPlatform, x: Arr, P: Arr, baro_h: float | None) -> 
     L, cfg = platform.layout, platform.cfg
     sb = L.sdx("baro_bias")
     baro = cfg.sensors.get("baro")
-    if baro_h is None or not math.isfinite(baro_h) or baro is None:
+    if baro_h is None or not math.isfinite(baro_h) or baro is None or not baro.enabled:
         P[sb, sb] = baro_bias_sigmas(cfg)[0] ** 2
         return
     d, b = platform.down_dx, sb.start
     x[L.sx("baro_bias")] = baro_h - x[L.sx("pos")][2]
     P[b, :] = P[d, :]
     P[:, b] = P[:, d]
-    P[b, b] = P[d, d] + float(np.ravel(baro.noise["sigma_m"])[0]) ** 2
+    P[b, b] = P[d, d] + float(config_sigma(cfg, "baro", 1)[0]) ** 2
 
 
 def _init_wind(

@@ -6,7 +6,6 @@ This is what the estimator service and the offline runner both call (same code p
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 
 from vdm_estimator.config import PlatformConfig
 from vdm_estimator.core.ekf import EKF
@@ -118,17 +117,13 @@ MAX_CARRIED_WIND = 40.0
 MAX_CARRIED_BARO = 1000.0
 
 
-def _idx(sl: slice) -> npt.NDArray[np.intp]:
-    return np.arange(sl.start, sl.stop, dtype=np.intp)
-
-
 def _carry(old: ResourceManager, new: ResourceManager, blocks: tuple[str, ...],
            limit: float) -> bool:  # fmt: skip
     """Copy ``blocks`` (value and joint covariance, decorrelated from the rest) from the old
     filter into the new one if they are finite and below ``limit``; whether they were."""
     lo, ln = old.ekf.platform.layout, new.ekf.platform.layout  # type: ignore[attr-defined]
-    ix_o, ix_n = (np.concatenate([_idx(L.sx(b)) for b in blocks]) for L in (lo, ln))
-    id_o, id_n = (np.concatenate([_idx(L.sdx(b)) for b in blocks]) for L in (lo, ln))
+    ix_o, ix_n = (np.r_[tuple(L.sx(b) for b in blocks)] for L in (lo, ln))
+    id_o, id_n = (np.r_[tuple(L.sdx(b) for b in blocks)] for L in (lo, ln))
     v, Pv = old.ekf.x[ix_o], old.ekf.P[np.ix_(id_o, id_o)]
     if not (np.isfinite(v).all() and np.isfinite(Pv).all() and np.abs(v).max() < limit):
         return False
