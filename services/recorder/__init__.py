@@ -18,7 +18,8 @@ def build_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--flush-s", dest="flush_s", type=float,
                    help="flush the open chunk every S s (default 0.5; at most 1)")  # fmt: skip
     p.add_argument("--rotate-min", dest="rotate_min", type=float,
-                   help="start a new file (NAME.1.mcap, ...) every N minutes")  # fmt: skip
+                   help="start a new file (NAME.1.mcap, ...) every N minutes (default 60, "
+                   "bounding the summary's chunk index at ~3 MB; 0: never)")  # fmt: skip
     p.add_argument(
         "--log-time", dest="log_time", choices=("arrival", "stamp"), help="MCAP log time source"
     )

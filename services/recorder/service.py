@@ -25,6 +25,8 @@ from shared.service import WRONG_KIND, Service, ServiceConfig, gps_now_ns
 
 log = logging.getLogger(__name__)
 
+ROTATE_MIN = 60.0  # default period of a new part [min] (``rotate_seconds``)
+
 
 #: the message kind each known key carries (``status/<service>`` keys carry ``status``)
 EXPECTED_KINDS: dict[str, str] = {
@@ -90,6 +92,20 @@ class Recorder(Service):
         return super().status()
 
 
+def rotate_seconds(rotate_min: float | None) -> float | None:
+    """The sink's rotation period [s] for ``--rotate-min`` (None or 0: one file, never rotated).
+
+    The one thing in the recorder that grows with the file is the MCAP summary's chunk index,
+    which the writer keeps until the file closes (0.4 kB per chunk, a chunk per 0.5-s flush:
+    ~3 MB an hour); the default :data:`ROTATE_MIN` bounds it at that."""
+    if rotate_min is None:
+        return None
+    minutes = float(rotate_min)
+    if not minutes >= 0:  # NaN too
+        raise ValueError(f"recorder: rotate_min must be >= 0 minutes, got {rotate_min!r}")
+    return None if minutes == 0 else 60.0 * minutes
+
+
 def output_path(template: str) -> str:
     """``{time}`` in the output path becomes the UTC start time ``YYYYmmddTHHMMSSZ`` (so a
     restarted recorder never overwrites a flight)."""
@@ -114,11 +130,10 @@ def run(config: ServiceConfig, session: zenoh.Session) -> None:
             extra={"recorder": "vdmnav record", "vehicle": config.vehicle},
         )
 
-    rotate = config.get("rotate_min")
     sink = RotatingSink(path, info, config.vehicle,
                         flush_s=float(config.get("flush_s", FLUSH_S)),
                         retry_s=float(config.get("retry_s", RETRY_S)),
-                        rotate_s=None if not rotate else 60.0 * float(rotate))  # fmt: skip
+                        rotate_s=rotate_seconds(config.get("rotate_min", ROTATE_MIN)))  # fmt: skip
     try:
         with Recorder(session, config, sink) as svc:
             svc.run_forever(svc.handle, sink.poll)

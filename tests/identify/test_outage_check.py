@@ -22,9 +22,12 @@ from typing import Any
 import pytest
 import yaml
 
+from shared import keys
+from shared.flightlog import read_flight
 from vdm_estimator.cli import main
 from vdm_estimator.config import CONFIG_DIR, load_platform_config
-from vdm_estimator.identify.outage_check import COLUMNS, QUICK
+from vdm_estimator.identify.outage_check import COLUMNS, PLATFORMS, QUICK, simulate_flight
+from vdm_estimator.sim.link_rates import LinkRates, stream_rate_hz
 
 Checked = tuple[Path, dict[str, Any], list[str]]
 
@@ -113,7 +116,22 @@ def test_a_work_folder_of_another_check_is_refused(
     checked: Checked, capsys: pytest.CaptureFixture[str]
 ) -> None:
     work, _, argv = checked
-    for other in (["--protocol", "study"], ["--seed", "1"], ["--platform", "delta"]):
+    others = (["--protocol", "study"], ["--seed", "1"], ["--platform", "delta"],
+              ["--rates", "10,5,3"])  # fmt: skip
+    for other in others:
         assert main([*argv, *other]) == 2  # argparse: the last --protocol / --platform wins
-        assert "another platform, seed or protocol" in capsys.readouterr().err
+        assert "another platform, seed, protocol or rates" in capsys.readouterr().err
     assert sorted(p.name for p in work.glob("*.mcap")) == ["calibration.mcap", "second.mcap"]
+
+
+def test_telemetry_rate_flights_are_thinned(tmp_path: Path) -> None:
+    # Given the quick protocol's second flight simulated for the telemetry-rate case (--rates)
+    path = simulate_flight(PLATFORMS["tp2"], QUICK.flights[1], 0, tmp_path / "second.mcap",
+                           LinkRates(10.0, 5.0, 3.0))  # fmt: skip
+    # Then the check's flight is thinned to 10-Hz IMU and 3-Hz commands, the full-rate one kept
+    log, full = read_flight(path), read_flight(tmp_path / "second.full.mcap")
+    assert stream_rate_hz(full, keys.IMU) == pytest.approx(100.0, rel=0.01)
+    assert stream_rate_hz(log, keys.IMU) == pytest.approx(10.0, rel=0.01)
+    assert stream_rate_hz(log, keys.CC_RAW) == pytest.approx(3.0, rel=0.05)
+    assert log.info.extra["link_rates_hz"] == "10-5-3hz"
+    assert not list(tmp_path.glob("*.part.mcap"))

@@ -20,6 +20,7 @@ import zenoh
 from mcap.reader import make_reader
 from svc_helpers import REPO, query_status, spawn_service, wait_for
 
+from services.recorder.service import ROTATE_MIN, rotate_seconds
 from services.recorder.sink import RotatingSink, part_path
 from shared import keys
 from shared.flightlog import FlightInfo, FlightLogError, FlightLogWriter, read_flight
@@ -98,6 +99,16 @@ def test_rotation_every_period(tmp_path: Path) -> None:
     sink.close()
     assert sink.files == [part_path(path, n) for n in range(4)] and sink.unwritten == 0
     assert sum(read_flight(p).count(keys.IMU) for p in sink.files) == 350
+
+
+def test_rotation_is_on_by_default_and_0_turns_it_off() -> None:
+    # the summary's chunk index grows with the file: a part per hour bounds it
+    assert ROTATE_MIN == 60.0 and rotate_seconds(ROTATE_MIN) == 3600.0
+    assert rotate_seconds(0) is None and rotate_seconds(None) is None
+    assert rotate_seconds(0.5) == 30.0
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="rotate_min must be >= 0"):
+            rotate_seconds(bad)
 
 
 def test_killed_recorder_loses_at_most_a_flush_and_repairs(

@@ -29,6 +29,11 @@ Platforms: ``tp2`` (the ``rtf15`` airframe and mission scale), ``delta`` (config
 the ``delta`` scenario's mission scale 0.5) and ``c172p`` (JSBSim's Cessna 172P of the ``jsbsim``
 wheel, config ``jsbsim_c172p``; skipped with a message without the ``jsbsim`` extra).
 
+``--rates IMU,GNSS,COMMANDS`` (e.g. ``10,5,3``) runs the telemetry-rate case: both flights are
+simulated at full rate and thinned to those rates (``vdm_estimator.sim.link_rates``: IMU interval
+means, GNSS fixes and commands subsampled) before identification and navigation, as a user whose
+log is the autopilot's telemetry has them.
+
 Everything is written to ``--work`` (flights, the identified section and config, one JSON per
 navigation run, ``outage_check.json``) and reused from there when present: a re-run only does what
 is missing. The runs go to a pool of ``--jobs`` processes.
@@ -55,6 +60,7 @@ import yaml
 from vdm_estimator.config import resolve_config_path
 from vdm_estimator.sim import missions as ms
 from vdm_estimator.sim import scenarios
+from vdm_estimator.sim.link_rates import LinkRates
 from vdm_estimator.sim.wind import WindConfig
 
 Span = tuple[float, float]  # (start [s], duration [s])
@@ -171,8 +177,13 @@ def jsbsim_aircraft_dir() -> str | None:
     return aircraft()
 
 
-def simulate_flight(spec: PlatformSpec, plan: FlightPlan, seed: int, path: Path) -> Path:
-    """Fly ``plan`` (seed ``seed + plan.seed_offset``) into the flight log ``path``."""
+def simulate_flight(
+    spec: PlatformSpec, plan: FlightPlan, seed: int, path: Path, rates: LinkRates | None = None
+) -> Path:
+    """Fly ``plan`` (seed ``seed + plan.seed_offset``) into the flight log ``path``; with
+    ``rates``, the full-rate flight goes to ``NAME.full.mcap`` beside it and ``path`` holds it
+    thinned to those rates."""
+    from vdm_estimator.sim.link_rates import write_thinned
     from vdm_estimator.sim.output import write_flight
     from vdm_estimator.sim.runner import SimSettings, simulate
 
@@ -190,6 +201,10 @@ def simulate_flight(spec: PlatformSpec, plan: FlightPlan, seed: int, path: Path)
             write_flight(jr.run, part, flight_info_jsbsim(jr))
         else:
             write_flight(simulate(name, settings), part)
+    if rates is not None:
+        full = path.with_suffix(".full.mcap")
+        part.replace(full)
+        write_thinned(full, part, rates)
     part.replace(path)
     return path
 
@@ -282,18 +297,24 @@ def _submit_or_cached(
     return pool.submit(fn, *args)
 
 
-def check_work_folder(work: Path, spec: PlatformSpec, seed: int, protocol: Protocol) -> None:
-    """Create ``work``, or check that what it holds was made for the same platform, seed and
-    protocol (its ``protocol.json``): reusing another check's flights would mix them up."""
+def check_work_folder(
+    work: Path, spec: PlatformSpec, seed: int, protocol: Protocol, rates: LinkRates | None = None
+) -> None:
+    """Create ``work``, or check that what it holds was made for the same platform, seed,
+    protocol and rates (its ``protocol.json``): reusing another check's flights would mix them
+    up."""
     work.mkdir(parents=True, exist_ok=True)
     stamp = work / "protocol.json"
-    this = json.loads(json.dumps(
-        {"platform": spec.name, "seed": seed, "protocol": dataclasses.asdict(protocol)}
-    ))  # fmt: skip
+    this: dict[str, Any] = {
+        "platform": spec.name, "seed": seed, "protocol": dataclasses.asdict(protocol)
+    }  # fmt: skip
+    if rates is not None:
+        this["rates_hz"] = dataclasses.asdict(rates)
+    this = json.loads(json.dumps(this))
     if stamp.exists():
         if json.loads(stamp.read_text()) != this:
             raise OutageCheckError(
-                f"{work} holds the runs of another platform, seed or protocol ({stamp}); "
+                f"{work} holds the runs of another platform, seed, protocol or rates ({stamp}); "
                 "give another --work"
             )
     else:
@@ -301,17 +322,23 @@ def check_work_folder(work: Path, spec: PlatformSpec, seed: int, protocol: Proto
 
 
 def run_check(
-    spec: PlatformSpec, seed: int, work: Path, jobs: int = 2, protocol: Protocol = STUDY
+    spec: PlatformSpec,
+    seed: int,
+    work: Path,
+    jobs: int = 2,
+    protocol: Protocol = STUDY,
+    rates: LinkRates | None = None,
 ) -> dict[str, Any]:
-    """Run the protocol for one platform and seed in ``work`` (reusing what is there); returns
-    the result object (also written as ``work/outage_check.json``)."""
-    check_work_folder(work, spec, seed, protocol)
+    """Run the protocol for one platform and seed in ``work`` (reusing what is there), the
+    flights thinned to ``rates`` if given; returns the result object (also written as
+    ``work/outage_check.json``)."""
+    check_work_folder(work, spec, seed, protocol, rates)
     flights = {p.name: work / f"{p.name}.mcap" for p in protocol.flights}
     prior = resolve_config_path(spec.config)
     ctx = multiprocessing.get_context("fork")
     with ProcessPoolExecutor(max(1, jobs), mp_context=ctx) as pool:
         sims = {
-            p.name: pool.submit(simulate_flight, spec, p, seed, flights[p.name])
+            p.name: pool.submit(simulate_flight, spec, p, seed, flights[p.name], rates)
             for p in protocol.flights
             if not flights[p.name].exists()
         }
@@ -342,7 +369,7 @@ def run_check(
         for plan in protocol.flights:
             submit(plan, "identified", work / "identified.yaml")
         results = {key: f.result() for key, f in runs.items()}
-    out = assemble(spec, seed, protocol, id_info, results)
+    out = assemble(spec, seed, protocol, id_info, results, rates)
     (work / "outage_check.json").write_text(json.dumps(out, indent=2))
     return out
 
@@ -358,6 +385,7 @@ def assemble(
     protocol: Protocol,
     identification: dict[str, Any],
     results: dict[tuple[str, str], dict[str, Any]],
+    rates: LinkRates | None = None,
 ) -> dict[str, Any]:
     """The result object: per flight and outage each column's RMS / max and the verdicts."""
     flights = []
@@ -379,7 +407,7 @@ def assemble(
     return {
         "platform": spec.name, "config": spec.config, "engine": spec.engine, "seed": seed,
         "calibration_window_s": list(protocol.calibration), "identification": identification,
-        "flights": flights,
+        "flights": flights, "rates_hz": None if rates is None else dataclasses.asdict(rates),
     }  # fmt: skip
 
 
@@ -397,7 +425,8 @@ def markdown(result: dict[str, Any]) -> str:
         f"the calibration flight from the navigation source `{idn['nav_source']}`: "
         f"{idn['identified']} of {idn['coefficients']} coefficients identified"
         + (f" ({', '.join(idn['identified_names'])})" if idn.get("identified_names") else "")
-        + ", the others written at their prior.",
+        + ", the others written at their prior."
+        + _rates_text(result.get("rates_hz")),
     ]
     for fl in result["flights"]:
         w = ", ".join(f"{v:g}" for v in fl["wind_n"])
@@ -425,6 +454,13 @@ def markdown(result: dict[str, Any]) -> str:
                 f"{_yes(o['identified_better_than_coasting'])}"
             )
     return "\n".join(lines)
+
+
+def _rates_text(rates: dict[str, float] | None) -> str:
+    if not rates:
+        return ""
+    return (f" Flights thinned to telemetry rates: IMU {rates['imu_hz']:g} Hz, GNSS "
+            f"{rates['gnss_hz']:g} Hz, commands {rates['cmd_hz']:g} Hz.")  # fmt: skip
 
 
 def _outage_label(o: dict[str, Any]) -> str:
@@ -463,11 +499,14 @@ def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--work", type=Path, default=None,
                    help="folder for flights and results, reused when present "
                    "(default out/outage_check/PLATFORM/seedN, seedN-quick for --protocol "
-                   "quick)")  # fmt: skip
+                   "quick, -10-5-3hz appended for --rates 10,5,3)")  # fmt: skip
     p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("--protocol", choices=tuple(PROTOCOLS), default="study",
                    help="study (default: the module docstring's) or quick (a smoke run: 80-s "
                    "calibration, 40-s and 25-s outages; its numbers mean nothing)")  # fmt: skip
+    p.add_argument("--rates", type=LinkRates.parse, default=None, metavar="IMU,GNSS,COMMANDS",
+                   help="the telemetry-rate case: thin both flights to these rates [Hz] "
+                   "(e.g. 10,5,3) before identification and navigation")  # fmt: skip
     p.add_argument("--json", type=Path, default=None, help="also write the result object here")
     p.set_defaults(func=run)
 
@@ -481,9 +520,10 @@ def run(args: argparse.Namespace) -> int:
               "(pip install -e '.[jsbsim]')", file=sys.stderr)  # fmt: skip
         return 2
     quick = "-quick" if args.protocol == "quick" else ""
-    work = args.work or Path("out/outage_check") / spec.name / f"seed{args.seed}{quick}"
+    rates = "" if args.rates is None else f"-{args.rates.label()}"
+    work = args.work or Path("out/outage_check") / spec.name / f"seed{args.seed}{quick}{rates}"
     try:
-        result = run_check(spec, args.seed, work, args.jobs, PROTOCOLS[args.protocol])
+        result = run_check(spec, args.seed, work, args.jobs, PROTOCOLS[args.protocol], args.rates)
     except OutageCheckError as exc:
         print(f"vdmnav outage-check: {exc}", file=sys.stderr)
         return 2
