@@ -33,9 +33,12 @@ Model = Callable[[Arr, int, float], tuple[Arr, Arr, Arr]]
 
 @dataclass
 class _Snap:
+    """The state at ``t_ns`` with every fused measurement up to ``t_incl`` applied."""
+
     t_ns: int
     x: Arr
     P: Arr
+    t_incl: int
 
 
 @dataclass
@@ -50,6 +53,21 @@ class FusionStats:
 
 #: Error-state block a rejection recovery re-opens, per measurement kind.
 RECOVERY_BLOCKS = {"gnss_pos": slice(0, 3), "gnss_vel": slice(3, 6)}
+#: the wind block of the error state (``wind_states``), re-opened with the velocity
+WIND_BLOCK = slice(15, 18)
+
+
+def recovery_index(name: str, n: int) -> npt.NDArray[np.int64]:
+    """The error-state elements a rejection recovery of ``name`` re-opens: its block, and for
+    the velocity with wind states the wind too (as PX4 EKF2 resets the wind with the velocity):
+    a velocity reset under a wind that is wrong is undone by the next airspeed and sideslip
+    updates, which pull the velocity back to that wind plus the airspeed, and GNSS velocity is
+    refused again (measured: the dead-reckoning baseline at a 10-Hz IMU, after a 5-minute outage,
+    20 m/s off for the next eight minutes)."""
+    idx = np.arange(RECOVERY_BLOCKS[name].start, RECOVERY_BLOCKS[name].stop)
+    if name == "gnss_vel" and n >= WIND_BLOCK.stop:
+        idx = np.r_[idx, np.arange(WIND_BLOCK.start, WIND_BLOCK.stop)]
+    return idx
 
 
 class InsEkf:
@@ -66,9 +84,14 @@ class InsEkf:
         self.stats: dict[str, FusionStats] = {}
         self._acc_dt = 0.0
         self._since_fold = 0
+        self._since_snap = 0  # IMU samples since the last snapshot
         self._imu: deque[tuple[int, Arr]] = deque()
         self._snaps: deque[_Snap] = deque()
         self._pending: list[tuple[str, int, Model]] = []
+        # every measurement fused since the oldest snapshot (on arrival or delayed): a replay
+        # from an older snapshot fuses the ones it does not hold again at their time (``flush``)
+        self._fused: deque[tuple[str, int, Model]] = deque()
+        self._t_incl = 0  # newest measurement time applied to the state
         self._gates: dict[int, float] = {}
         self._reject_since: dict[str, int] = {}
         self.last_nis = 0.0
@@ -114,8 +137,11 @@ class InsEkf:
         self._acc_dt, self._since_fold = 0.0, 0
         self._imu.clear()
         self._snaps.clear()
+        self._fused.clear()
         self._pending = []
-        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy()))
+        self._since_snap = 0
+        self._t_incl = self.t_ns
+        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy(), self._t_incl))
         self.initialised = True
 
     # -- propagation --------------------------------------------------------------------------
@@ -141,8 +167,9 @@ class InsEkf:
         self._half_dt_ns = (t_ns - self.t_ns) // 2
         self._imu.append((t_ns, row))
         self._since_fold += 1
+        self._since_snap += 1
         self.t_ns = t_ns
-        if self._since_fold >= self.cfg.fold_every:
+        if self._since_snap >= self.cfg.fold_every:
             self.fold()
             self._snapshot()
             self._trim()
@@ -162,18 +189,19 @@ class InsEkf:
         i = 0
         k = t_ns.size
         while i < k:
-            j = min(k, i + self.cfg.fold_every - self._since_fold)
+            j = min(k, i + self.cfg.fold_every - self._since_snap)
             chunk = rows[i:j]
             step = kern.propagate_k(self.x, self.phi, chunk, self._tau_a, self._tau_g, True)
             if not math.isfinite(step):
                 raise ValueError(f"InsEkf.predict_batch: non-finite IMU sample near t={t_ns[i]}")
             self._acc_dt += step
             self._since_fold += j - i
+            self._since_snap += j - i
             for m in range(i, j):
                 self._imu.append((int(t_ns[m]), chunk[m - i]))
             self.t_ns = int(t_ns[j - 1])
             self._half_dt_ns = int(dts[j - 1] * 5e8)
-            if self._since_fold >= self.cfg.fold_every:
+            if self._since_snap >= self.cfg.fold_every:
                 self.fold()
                 self._snapshot()
                 self._trim()
@@ -194,7 +222,8 @@ class InsEkf:
         self._acc_dt, self._since_fold = 0.0, 0
 
     def _snapshot(self) -> None:
-        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy()))
+        self._snaps.append(_Snap(self.t_ns, self.x.copy(), self.P.copy(), self._t_incl))
+        self._since_snap = 0
 
     def _trim(self) -> None:
         keep_ns = int((self.cfg.max_delay_s + 0.2) * 1e9)
@@ -203,6 +232,9 @@ class InsEkf:
         t_first = self._snaps[0].t_ns
         while self._imu and self._imu[0][0] <= t_first:
             self._imu.popleft()
+        t_held = self._snaps[0].t_incl
+        while self._fused and self._fused[0][1] <= t_held:
+            self._fused.popleft()
 
     # -- update -------------------------------------------------------------------------------
     def _gate(self, m: int) -> float:
@@ -224,6 +256,8 @@ class InsEkf:
             self.fold()
             ok = self._update(model, (t_meas_ns - self.t_ns) * 1e-9, name, t_meas_ns)
             self._count(st, ok)
+            self._fused.append((name, int(t_meas_ns), model))
+            self._t_incl = max(self._t_incl, int(t_meas_ns))
             return ok
         if not self._snaps or self._snaps[0].t_ns > t_meas_ns:
             st.too_old += 1
@@ -239,22 +273,37 @@ class InsEkf:
             st.rejected += 1
 
     def flush(self) -> None:
-        """Fuse queued delayed measurements: restore the last snapshot before the oldest,
-        replay buffered IMU samples, update each at its own epoch, re-propagate to now."""
+        """Fuse queued delayed measurements: restore the last snapshot that holds no
+        measurement newer than the oldest queued one and lies before it, replay the buffered IMU
+        samples from there and fuse, in time order at each one's own epoch, the queued
+        measurements and every one fused since that snapshot's newest (again, not counted
+        twice), then re-propagate to now. Before, the replay dropped what had been fused on
+        arrival since the snapshot: a GNSS fix after an outage rewound the dead-reckoning
+        baseline (airspeed fused on arrival, no snapshot taken meanwhile) to its last snapshot
+        before the outage and replayed the outage as pure inertial coasting."""
         if not self._pending:
             return
-        items = sorted(self._pending, key=lambda it: it[1])
+        pending = sorted(self._pending, key=lambda it: it[1])
         self._pending = []
         t_now, half = self.t_ns, self._half_dt_ns
-        while self._snaps[-1].t_ns > items[0][1]:
+        t_old = pending[0][1]
+        while len(self._snaps) > 1 and (
+            self._snaps[-1].t_ns > t_old or self._snaps[-1].t_incl > t_old
+        ):
             self._snaps.pop()
         snap = self._snaps[-1]
+        again = [f for f in self._fused if f[1] > snap.t_incl]
+        kept = [f for f in self._fused if f[1] <= snap.t_incl]
+        # in time order; at equal times what was fused before first, as it was
+        items = sorted([(*p, True) for p in pending] + [(*f, False) for f in again],
+                       key=lambda it: (it[1], it[3]))  # fmt: skip
         self.x, self.P = snap.x.copy(), snap.P.copy()
+        self._t_incl = snap.t_incl
         self.phi = np.eye(self.n)
         self._acc_dt, self._since_fold = 0.0, 0
         imu = [(t, r) for (t, r) in self._imu if t > snap.t_ns]
         i, t_cur = 0, snap.t_ns
-        for name, t_m, model in items:
+        for name, t_m, model, new in items:
             j = i
             while j < len(imu) and imu[j][0] <= t_m + half:
                 j += 1
@@ -263,8 +312,12 @@ class InsEkf:
                 t_cur, i = imu[j - 1][0], j
             self.fold()
             self.t_ns = t_cur
-            self._count(self.stats[name], self._update(model, (t_m - t_cur) * 1e-9, name, t_m))
+            ok = self._update(model, (t_m - t_cur) * 1e-9, name, t_m)
+            if new:
+                self._count(self.stats[name], ok)
+            self._t_incl = max(self._t_incl, t_m)
             self._snapshot()
+        self._fused = deque(kept + [(n, t, m) for n, t, m, _ in items])
         if i < len(imu):
             self._run(np.array([r for _t, r in imu[i:]]))
         self.t_ns = t_now
@@ -287,11 +340,12 @@ class InsEkf:
         since = self._reject_since.setdefault(name, t_ns)
         if t_ns - since < self.cfg.recovery_s * 1e9:
             return False
-        b = RECOVERY_BLOCKS[name]
-        var = np.maximum(np.diag(self.P)[b], y[:3] ** 2 + np.diag(R)[:3])
+        b = recovery_index(name, self.n)
+        inflate = np.resize(y[:3] ** 2 + np.diag(R)[:3], len(b))  # per axis, wind as velocity
+        var = np.maximum(np.diag(self.P)[b], inflate)
         self.P[b, :] = 0.0
         self.P[:, b] = 0.0
-        self.P[b, b] = np.diag(var)
+        self.P[b, b] = var
         ok = self._apply(H, R, y, np.inf)
         if ok:
             self._reject_since.pop(name, None)
