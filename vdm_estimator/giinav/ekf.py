@@ -6,8 +6,12 @@ Covariance propagation: the transition ``Phi`` is accumulated at the IMU rate an
 ``P = Phi (P + Q dT/2) Phi^T + Q dT/2`` every ``fold_every`` samples and before each update.
 Updates: chi-square gate on the NIS, Joseph form, symmetrised.
 Delayed measurements (stamped up to ``max_delay_s`` in the past) are fused at their own time: the
-filter is restored to the last snapshot not later than the stamp, re-propagated with buffered IMU
-samples to the stamp, updated, and re-propagated to the current time.
+filter is restored to the last snapshot not later than the stamp (one every ``fold_every`` IMU
+samples, and one after each delayed update), re-propagated with buffered IMU samples to the
+stamp, updated, and re-propagated to the current time; every measurement fused since that
+snapshot (on arrival or delayed) is fused again on the way, at its own time, so a late GNSS fix
+never undoes the airspeed fused on arrival (``flush``). A rejection recovery of the GNSS
+velocity re-opens the wind states with it.
 """
 
 from __future__ import annotations
