@@ -46,6 +46,9 @@ COLORS = {
     "giinav": (80, 160, 255),
     "vdm": (255, 60, 60),
 }
+#: rerun's live-view server sink: ``RelayServerSink`` (rerun 0.47 renamed ``GrpcServerSink``, a
+#: deprecated alias since, to be removed); the old name on an older SDK
+SERVER_SINK = rr.RelayServerSink if hasattr(rr, "RelayServerSink") else rr.GrpcServerSink
 TIMELINE = "gps_time"  # duration timeline: the samples' GPS stamp [ns] (module docstring)
 
 
@@ -87,11 +90,11 @@ class RerunLog:
         if rrd is None and serve is None:
             raise ValueError("gcs_bridge: give an .rrd path and/or an address to serve on")
         self.rec = rr.RecordingStream("vdmnav", recording_id=recording_id)
-        sinks: list[rr.FileSink | rr.GrpcServerSink] = []
+        sinks: list[rr.FileSink | rr.RelayServerSink] = []
         if rrd is not None:
             sinks.append(rr.FileSink(str(rrd), write_footer=footer))  # module doc: memory
         self.serve = serve
-        self.server = rr.GrpcServerSink(serve.host, serve.port) if serve is not None else None
+        self.server = SERVER_SINK(serve.host, serve.port) if serve is not None else None
         if self.server is not None:
             sinks.append(self.server)
         try:  # the sinks open here: the file is created, the server listens
@@ -113,7 +116,7 @@ class RerunLog:
     @property
     def uri(self) -> str | None:
         """URL a viewer connects to (``rerun --connect URL``) when serving. (Not the SDK's
-        ``GrpcServerSink.uri``: that one names ``0.0.0.0`` and leaves IPv6 unbracketed.)"""
+        ``RelayServerSink.uri``: that one names ``0.0.0.0`` and leaves IPv6 unbracketed.)"""
         return self.serve.url if self.serve is not None else None
 
     def _time(self, t_ns: int) -> None:

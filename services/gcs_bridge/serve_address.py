@@ -1,11 +1,12 @@
 """Where the GCS bridge serves the live rerun view: ``[HOST:]PORT`` (light: no rerun import).
 
-The rerun SDK (0.46, ``rr.GrpcServerSink(bind_ip, port)``) listens exactly on the IP address
-it is given: ``127.0.0.1`` (the default here) on loopback only, another local address on that
-interface only, ``0.0.0.0`` / ``::`` on every interface. It takes IP literals only (a host
-name is refused with "invalid IP address syntax"), so ``HOST`` is an IPv4 address, an IPv6
-address in brackets (``[::1]:9876``) or ``localhost`` (taken as ``127.0.0.1``). The server has
-no access control: anyone who reaches a non-loopback address sees the flight.
+The rerun SDK (0.46-0.47, ``rr.GrpcServerSink`` / ``rr.RelayServerSink(bind_ip, port)``) listens
+exactly on the IP address it is given: ``127.0.0.1`` (the default here) on loopback only,
+another local address on that interface only, ``0.0.0.0`` / ``::`` on every interface. It takes
+IP literals only (a host name is refused with "invalid IP address syntax"), so ``HOST`` is an
+IPv4 address, an IPv6 address in brackets (``[::1]:9876``) or ``localhost`` (taken as
+``127.0.0.1``). The server has no access control: anyone who reaches a non-loopback address sees
+the flight.
 
 A viewer connects with ``rerun --connect rerun+http://HOST:PORT/proxy`` (:attr:`ServeAddress.url`;
 for an all-interfaces address the URL names loopback, other machines use this host's address).
