@@ -68,10 +68,9 @@ def recovery_index(name: str, n: int) -> npt.NDArray[np.int64]:
     updates, which pull the velocity back to that wind plus the airspeed, and GNSS velocity is
     refused again (measured: the dead-reckoning baseline at a 10-Hz IMU, after a 5-minute outage,
     20 m/s off for the next eight minutes)."""
-    idx = np.arange(RECOVERY_BLOCKS[name].start, RECOVERY_BLOCKS[name].stop)
     if name == "gnss_vel" and n >= WIND_BLOCK.stop:
-        idx = np.r_[idx, np.arange(WIND_BLOCK.start, WIND_BLOCK.stop)]
-    return idx
+        return np.r_[RECOVERY_BLOCKS[name], WIND_BLOCK]
+    return np.r_[RECOVERY_BLOCKS[name]]
 
 
 class InsEkf:

@@ -60,7 +60,7 @@ import yaml
 from vdm_estimator.config import resolve_config_path
 from vdm_estimator.sim import missions as ms
 from vdm_estimator.sim import scenarios
-from vdm_estimator.sim.link_rates import LinkRates
+from vdm_estimator.sim.link_rates import LinkRates, write_thinned
 from vdm_estimator.sim.wind import WindConfig
 
 Span = tuple[float, float]  # (start [s], duration [s])
@@ -183,7 +183,6 @@ def simulate_flight(
     """Fly ``plan`` (seed ``seed + plan.seed_offset``) into the flight log ``path``; with
     ``rates``, the full-rate flight goes to ``NAME.full.mcap`` beside it and ``path`` holds it
     thinned to those rates."""
-    from vdm_estimator.sim.link_rates import write_thinned
     from vdm_estimator.sim.output import write_flight
     from vdm_estimator.sim.runner import SimSettings, simulate
 

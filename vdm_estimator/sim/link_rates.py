@@ -79,16 +79,18 @@ class _ImuBlocks:
     def __init__(self, period_s: float) -> None:
         self.period_s = period_s
         self.block: list[ImuSample] = []
+        self.span = 0.0  # sum of the block's dt_s [s]
 
     def add(self, msg: ImuSample) -> ImuSample | None:
         self.block.append(msg)
-        span = sum(m.dt_s for m in self.block)
-        if span < self.period_s - 0.5 * msg.dt_s:
+        self.span += msg.dt_s
+        if self.span < self.period_s - 0.5 * msg.dt_s:
             return None
+        span = self.span
         w = np.array([m.dt_s for m in self.block]) / span
         f = w @ np.array([m.f_b for m in self.block])
         om = w @ np.array([m.omega_b for m in self.block])
-        self.block = []
+        self.block, self.span = [], 0.0
         return replace(msg, f_b=_vec3(f), omega_b=_vec3(om), dt_s=span)
 
 
@@ -111,17 +113,18 @@ class _Slots:
         return True
 
 
+def _above(log: FlightLog, suffix: str, hz: float) -> bool:
+    """Whether the log has ``suffix`` at a rate above ``hz`` (else it is copied unchanged)."""
+    return log.count(suffix) > 0 and stream_rate_hz(log, suffix) > 1.01 * hz
+
+
 def thinned(log: FlightLog, rates: LinkRates) -> Iterator[tuple[str, int, Message]]:
     """(suffix, log_time_ns, message) of ``log`` in log-time order at ``rates`` (module doc)."""
-    imu = (
-        _ImuBlocks(1.0 / rates.imu_hz)
-        if log.count(keys.IMU) and stream_rate_hz(log, keys.IMU) > 1.01 * rates.imu_hz
-        else None
-    )
+    imu = _ImuBlocks(1.0 / rates.imu_hz) if _above(log, keys.IMU, rates.imu_hz) else None
     slots: dict[str, _Slots] = {}
     for suffix, hz in ((keys.GNSS_POS, rates.gnss_hz), (keys.GNSS_VEL, rates.gnss_hz),
                        (keys.CC_RAW, rates.cmd_hz), (keys.CC, rates.cmd_hz)):  # fmt: skip
-        if log.count(suffix) and stream_rate_hz(log, suffix) > 1.01 * hz:
+        if _above(log, suffix, hz):
             slots[suffix] = _Slots(1.0 / hz)
     for suffix, log_ns, msg in log.messages():
         if suffix == keys.IMU and imu is not None and isinstance(msg, ImuSample):
