@@ -124,6 +124,7 @@ class Service:
         size = int(config.get("inbox_size", INBOX_SIZE))
         if size < 1:
             raise ValueError(f"{self.name}: inbox_size must be >= 1, got {size}")
+        self.inbox_size = size
         self._inbox: queue.Queue[tuple[str, bytes]] = queue.Queue(size)
         self._gap = False  # a sample was dropped and no gap marker is queued yet
         self._subs: list[Any] = []

@@ -35,6 +35,11 @@ reduction) and publishes the VDM navigation solution at the filter rate.
   late GNSS samples before their epochs run, and does not back-propagate them; a GNSS sample
   whose epoch has passed is back-propagated right after the next epoch is published (pos and
   vel together), in the gap before the following IMU sample;
+- under overload the filter sheds whole epochs by design (:mod:`services.vdm.shed`): from the
+  inbox backlog it runs every 2nd, 4th or 8th epoch, dropping the skipped epochs' commands and
+  IMU whole (never the IMU of an epoch it predicts; every GNSS fix is kept); such epochs carry
+  the ``overload`` health bit, and ``shed_epochs``, ``shed_samples`` and the metric ``span``
+  are in the status;
 - every epoch goes once on ``nav/vdm`` (a ``NavSolution``: state, 1-sigma of the pos/vel/att
   error blocks, ``n_state``, ``mode`` = ``full``/``reduced``), predicted or the filter's;
   the filter's epochs that were predicted first, and epochs recomputed by back-propagation,
@@ -61,6 +66,7 @@ from services.vdm.output import (
 )
 from services.vdm.predictor import Predictor
 from services.vdm.recovery_check import GiiNavAgreement
+from services.vdm.shed import ShedPolicy
 from shared import keys
 from shared.commands import receive
 from shared.limits import load_limits
@@ -70,7 +76,7 @@ from shared.service import MALFORMED, WRONG_KIND, Service, ServiceConfig
 from vdm_estimator.config import PlatformConfig, load_platform_config
 from vdm_estimator.config_model import check_model
 from vdm_estimator.core.ekf import EKF
-from vdm_estimator.core.health import flag_names
+from vdm_estimator.core.health import OVERLOAD, flag_names
 from vdm_estimator.core.manager import ResourceManager
 from vdm_estimator.core.vdm import build_vdm, reduce_now, reset_vdm
 from vdm_estimator.navigate import STREAMS
@@ -114,9 +120,11 @@ class VdmService(Service):
         self.held: list[tuple[str, int, np.ndarray, np.ndarray]] = []  # GNSS (name, t_ns, z, R)
         self.arrival: dict[str, ArrivalLatency] = {}  # per ADAPTIVE_WAIT stream, once built
         self._held_since: float | None = None
+        self.shed = ShedPolicy(self.inbox_size)
         for name in ("epochs", "replayed", "published", "too_old", "duplicate", "missed",
                      "reduce_cmds", "n_state", "rollbacks", "predicted", "gated",
-                     "recovered", "health_resets", "stale_init", "withheld"):  # fmt: skip
+                     "recovered", "health_resets", "stale_init", "withheld", "shed_epochs",
+                     "shed_samples"):  # fmt: skip
             self.counters[name] = 0
         self.streams = used_streams(self.cfg)
         self.subscribe_ordered("sensor", self.streams)  # one subscriber: publish order kept
@@ -274,6 +282,7 @@ class VdmService(Service):
             else:
                 late.append(item)
         self.held = late
+        rm.span = self.shed.update(self.backlog())
         if rm.step(self.now_ns) and late:
             self.push_held()
         if self._health_reset(rm):
@@ -313,6 +322,8 @@ class VdmService(Service):
         there, else (and for back-propagated epochs) on ``nav/vdm/replay``."""
         hs = rm.health_status
         flags = 0 if hs is None else hs.flags
+        if rm.span_of(k) > 1:
+            flags |= OVERLOAD  # run with load shedding (services.vdm.shed)
         sol = nav_solution(rm.ekf, rm.t0_ns + k * rm.period_ns, self.name, flags,
                            self.counters["health_resets"])  # fmt: skip
         if not replay:
@@ -382,6 +393,9 @@ class VdmService(Service):
             self.counters["withheld"] = sum(s.withheld for s in st)  # pitot samples not validated
             self.counters["n_state"] = int(rm.ekf.x.shape[0])
             self.counters["rollbacks"] = int(rm.n_rollbacks)
+            self.counters["shed_epochs"] = int(rm.n_shed_epochs)
+            self.counters["shed_samples"] = sum(s.shed for s in st)
+            self.metrics["span"] = float(rm.span)
             recovered = sum(s.recovered for s in st)
             if recovered > self.counters["recovered"]:
                 log.warning("VDM position/velocity reset by the GNSS rejection recovery "

@@ -43,8 +43,15 @@ def data(n_s: float = 4.0) -> list[tuple[str, int, float]]:
     return out
 
 
-def run(rm: ResourceManager, arrivals: list[tuple[int, str, int, float]]) -> dict[int, np.ndarray]:
-    """Feed (arrival_ns, stream, t_ns, value) in arrival order; record x per epoch (final)."""
+def run(
+    rm: ResourceManager,
+    arrivals: list[tuple[int, str, int, float]],
+    grid_ns: int = 1,
+    finish: bool = True,
+) -> dict[int, np.ndarray]:
+    """Feed (arrival_ns, stream, t_ns, value) in arrival order, stepping to each arrival time
+    (rounded down to a multiple of ``grid_ns`` after T0), then (``finish``) 1 s past the last
+    arrival; record x per epoch (final)."""
     sol: dict[int, np.ndarray] = {}
     rm.on_epoch = lambda k, m, replay: sol.__setitem__(k, m.ekf.x.copy())
     for now, name, t, v in sorted(arrivals, key=lambda a: a[0]):
@@ -53,8 +60,9 @@ def run(rm: ResourceManager, arrivals: list[tuple[int, str, int, float]]) -> dic
         else:
             z, R = rm.streams[name].sensor.measurement(v)
             rm.push_measurement(name, t, z, R)
-        rm.step(now)
-    rm.step(arrivals[-1][0] + 10**9)
+        rm.step(T0 + (now - T0) // grid_ns * grid_ns)
+    if finish:
+        rm.step(T0 + (arrivals[-1][0] + 10**9 - T0) // grid_ns * grid_ns)
     return sol
 
 

@@ -45,7 +45,7 @@ from vdm_estimator.core.pitot_check import PitotCheck, PitotCheckConfig
 
 #: flag bits of :attr:`HealthStatus.flags`
 (AIRSPEED, AIR_ANGLES, BODY_RATE, COEFFICIENTS, IMU_INNOVATION, POSITION_BOUND, NUMERIC,
- RUNAWAY, AIDING_INNOVATION, PITOT_SCALE) = (1 << i for i in range(10))  # fmt: skip
+ RUNAWAY, AIDING_INNOVATION, PITOT_SCALE, OVERLOAD) = (1 << i for i in range(11))  # fmt: skip
 FLAGS = {
     "airspeed": AIRSPEED,
     "air_angles": AIR_ANGLES,
@@ -57,12 +57,14 @@ FLAGS = {
     "runaway": RUNAWAY,
     "aiding_innovation": AIDING_INNOVATION,
     "pitot_scale": PITOT_SCALE,
+    "overload": OVERLOAD,  # set by the owner, not the monitor: an epoch run with load shedding
 }
 #: flags that count toward a reset; advisory: a faulty aiding sensor (its innovations, or a pitot
-#: scale factor beyond ``pitot_scale_max``: ``core/pitot_check.py``), and coefficients far from
+#: scale factor beyond ``pitot_scale_max``: ``core/pitot_check.py``), coefficients far from
 #: their priors (measured: a reset for it on rtf15 before the outage threw away 220 s of
-#: calibration, 394 -> 655 m; the run-away, bound and innovation checks catch a diverging model)
-ADVISORY = AIDING_INNOVATION | COEFFICIENTS | PITOT_SCALE
+#: calibration, 394 -> 655 m; the run-away, bound and innovation checks catch a diverging model),
+#: and an overloaded filter shedding epochs (``core/manager.py``, ``services/vdm/shed.py``)
+ADVISORY = AIDING_INNOVATION | COEFFICIENTS | PITOT_SCALE | OVERLOAD
 RESET_FLAGS = sum(FLAGS.values()) & ~ADVISORY
 #: complementary sensors whose innovations are watched (GNSS innovations after an outage are
 #: expected to be large: the recovery policy handles those)

@@ -10,6 +10,21 @@ retention, triggers back-propagation: the saved prior of that epoch is restored 
 to the present are re-run from the buffers. Older samples are dropped and counted. The filter
 advances past an epoch as soon as no timer says a due sample is still within its waiting time, so
 missing data never stalls the solution.
+
+Load shedding (:attr:`ResourceManager.span`, set by the owner; 1 = every epoch, the default and
+what the offline runner always uses): with ``span = n > 1`` the filter runs only every n-th
+epoch, one prediction over ``n * period`` with the command in force at its start (so the
+commands of the skipped epochs are never used), and fuses at the run epoch ``j``:
+
+- of a stream faster than the span (the IMU, and baro/airspeed/rpm when the span is longer
+  than their period), only the samples of epoch ``j`` itself; those of the skipped epochs are
+  dropped whole and counted ``shed`` (never the IMU of an epoch the filter predicts: an epoch is
+  either predicted with its own samples or not run at all);
+- of a slower stream (GNSS), every sample of the span, so no fix is lost (its time is off by
+  at most ``(n - 1) * period``).
+
+The spans are recorded with the saved states, so a late sample back-propagates exactly over the
+same grid (a sample of a skipped epoch restores the run epoch covering it).
 """
 
 from __future__ import annotations
@@ -32,6 +47,8 @@ from vdm_estimator.core.timers import SensorTimer, TimerStats
 
 #: Stream name of control commands.
 COMMANDS = "cc"
+#: longest load-shedding span [epochs] (:attr:`ResourceManager.span`)
+MAX_SPAN = 8
 
 _V = TypeVar("_V")
 EpochCallback = Callable[[int, "ResourceManager", bool], None]
@@ -162,6 +179,10 @@ class ResourceManager:
         self.allow_recovery: RecoveryCheck | None = None  # None: every due recovery runs
         self.n_recovery_refused = 0  # due recoveries the check refused (first passes only)
         self._switch: tuple[int, SwitchFactory] | None = None
+        #: load shedding: epochs per prediction, 1..MAX_SPAN (module doc); set by the owner
+        self.span = 1
+        self._spans: dict[int, int] = {}  # run epoch -> its span, for spans > 1
+        self.n_shed_epochs = 0  # epochs skipped by load shedding (first passes only)
         self.switch_log: list[tuple[int, float]] = []  # (epoch, wall seconds) of each switch
 
     def _timer(self, name: str, spec: StreamSpec) -> SensorTimer:
@@ -291,16 +312,18 @@ class ResourceManager:
                 return 0  # next epoch not reached (the usual case between IMU samples)
             timers = [s.timer for s in self.streams.values()]
             while True:
-                j = self.k + 1
-                t_j = self.t0_ns + j * self.period_ns
-                if t_j > now_ns:
+                t_k = self.t_ns
+                span = min(self.span, (now_ns - t_k) // self.period_ns)
+                if span < 1:
                     break
-                due = t_j + self.period_ns - self._half
+                j = self.k + span
+                due = t_k + (span + 1) * self.period_ns - self._half
                 if self._must_wait(timers, due, now_ns):
                     break
-                if self._cmd_timer.must_wait(t_j - self.period_ns + 1, now_ns):
+                if self._cmd_timer.must_wait(t_k + 1, now_ns):
                     break
-                self._epoch(j, replay=False)
+                self._epoch(j, replay=False, span=span)
+                self.n_shed_epochs += span - 1
                 n += 1
                 if self.reset_requested:
                     break  # the owner resets the filter (core/health.py) before going on
@@ -330,17 +353,40 @@ class ResourceManager:
         self._cmd_cache = (t_ns, self._cmd_pushes, u)
         return u
 
-    def _epoch(self, j: int, replay: bool) -> None:
+    def _epoch(self, j: int, replay: bool, span: int = 1) -> None:
         ekf = self.ekf
-        t_prev = self.t0_ns + (j - 1) * self.period_ns
+        t_prev = self.t0_ns + (j - span) * self.period_ns
         ekf.coasting = 0 <= self._coast_ns < t_prev - self._last_aid_ns
-        ekf.predict(self._command(self.t0_ns + (j - 1) * self.period_ns), self.dt)
+        ekf.predict(self._command(t_prev), span * self.dt)
         self.k = j
+        if span > 1 or self._spans:
+            self._record_span(j, span)
         self.history.save(j, ekf.x, ekf.P, self._aux_snapshot())
-        self._fuse(j)
+        self._fuse(j, span)
         self._check_health()
         if self.on_epoch is not None and not self.reset_requested:
             self.on_epoch(j, self, replay)  # an epoch that asks for a reset is not published
+
+    def _record_span(self, j: int, span: int) -> None:
+        """Remember run epoch ``j``'s span (forgetting spans of a grid a rollback undid)."""
+        for i in range(j - span + 1, j + 1):
+            self._spans.pop(i, None)
+        if span > 1:
+            self._spans[j] = span
+
+    def span_of(self, j: int) -> int:
+        """Span of run epoch ``j`` (1: an ordinary epoch, or not a run epoch)."""
+        return self._spans.get(j, 1)
+
+    def _run_epoch(self, e: int, k_max: int) -> tuple[int, int]:
+        """The run epoch (at most ``k_max``) covering epoch ``e`` (``e`` itself unless load
+        shedding skipped it), and its span."""
+        if self._spans:
+            for r in range(e, min(e + MAX_SPAN, k_max + 1)):
+                n = self._spans.get(r)
+                if n is not None and r - n < e:
+                    return r, n
+        return e, 1
 
     def _check_health(self) -> None:
         if self.health is None:
@@ -369,12 +415,19 @@ class ResourceManager:
         for s, r in zip(self.streams.values(), rejected, strict=True):
             s.rejected_since = r
 
-    def _fuse(self, j: int) -> None:
+    def _fuse(self, j: int, span: int = 1) -> None:
         lo = self.t0_ns + j * self.period_ns - self._half
+        hi = lo + self.period_ns
         u = self._command(self.t0_ns + j * self.period_ns)
         for s in self.streams.values():
             s.nis = math.nan
-            for t, smp in s.buffer.between(lo, lo + self.period_ns):
+            start = lo
+            if span > 1:  # load shedding (module doc)
+                start = lo - (span - 1) * self.period_ns
+                if s.timer.period_ns < span * self.period_ns:
+                    self._shed(s, start, lo)
+                    start = lo
+            for t, smp in s.buffer.between(start, hi):
                 if self.health is not None and not self.health.admit(s.sensor.name, t, smp.z,
                                                                      smp.R):  # fmt: skip
                     s.timer.stats.withheld += int(not smp.fused)
@@ -414,6 +467,14 @@ class ResourceManager:
                     else:
                         s.timer.stats.rejected += 1
 
+    @staticmethod
+    def _shed(s: _Stream, lo: int, hi: int) -> None:
+        """Drop the samples of skipped epochs ``[lo, hi)`` of a fast stream (counted once)."""
+        for _, smp in s.buffer.between(lo, hi):
+            if not smp.fused:
+                smp.fused = True
+                s.timer.stats.shed += 1
+
     def _recovery_allowed(self, s: _Stream, t: int, smp: Sample) -> bool:
         if self.allow_recovery is None or self.allow_recovery(s.sensor.name, t, smp.z, smp.R):
             return True
@@ -423,26 +484,31 @@ class ResourceManager:
     def _back_propagate(self, e: int) -> None:
         k_now = self.k
         k_min = self.history.k_min if self.history.k_min is not None else 0
-        e = max(e, k_min)
+        e, span = self._run_epoch(max(e, k_min), k_now)
         if e > k_now:
             return
         self._restore_aux(self.history.restore(e, self.ekf.x, self.ekf.P))
         self.ekf.mark_good()  # the guard's fallback is the restored prior, not a later state
         self._n_guard = self.ekf.n_resets
         self.k = e
-        self._fuse(e)
+        self._fuse(e, span)
         self._check_health()
         if self.on_epoch is not None and not self.reset_requested:
             self.on_epoch(e, self, True)
         self.n_rollbacks += 1
-        for j in range(e + 1, k_now + 1):
-            if self.reset_requested:
-                break
-            self._epoch(j, replay=True)
+        j = e + 1
+        while j <= k_now and not self.reset_requested:
+            r, span = self._run_epoch(j, k_now)  # the same grid as the first pass
+            self._epoch(r, replay=True, span=span)
             self.n_replayed_epochs += 1
+            j = r + 1
 
     def _trim(self) -> None:
         t_old = self.t_ns - self.retention_ns - 2 * self.period_ns
+        if self._spans and self.history.k_min is not None:
+            k_min = self.history.k_min
+            for r in [r for r in self._spans if r < k_min]:
+                del self._spans[r]
         for s in self.streams.values():
             s.buffer.drop_older_than(t_old)
         # keep the command in force at t_old (nothing to drop while the second oldest is newer)

@@ -25,6 +25,7 @@ class TimerStats:
     rejected: int = 0  # failed the innovation gate
     recovered: int = 0  # force-fused by the rejection-recovery policy (counted in accepted too)
     withheld: int = 0  # not fused: the health monitor has not validated the sensor (pitot)
+    shed: int = 0  # not fused: its epoch was skipped by load shedding (core/manager.py)
     nis_dof_sum: float = 0.0  # sum over gated samples of NIS / dimension (mean: / (acc + rej))
 
 
