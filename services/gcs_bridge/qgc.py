@@ -9,15 +9,16 @@ The bridge speaks as system ``sysid`` component 1:
   ``HOME_PERIOD_S`` HOME_POSITION once a home is known;
 - GLOBAL_POSITION_INT and ATTITUDE for each VDM solution (at most ``rate_hz``); ATTITUDE's
   rollspeed/pitchspeed/yawspeed are the solution's body rate ``omega_b``; ``alt`` is the
-  solution's (ellipsoidal) height, ``relative_alt`` its height above home (0 while no home is
-  known);
+  solution's AMSL height (its ellipsoidal height minus the geoid undulation,
+  :mod:`shared.geoid`), ``relative_alt`` its height above home (0 while no home is known);
 - STATUSTEXT on estimator changes (coasting, health bits, health resets, mode), at most one a
   second (:class:`~services.gcs_bridge.qgc_status.Announcer`).
 
 Home is the autopilot's HOME_POSITION when one arrives on the link (from another system, e.g.
 through a MAVLink router), else the first GNSS fix the bridge sees (:meth:`QgcLink.see_fix`).
-An autopilot's home altitude is AMSL, ours ellipsoidal: ``relative_alt`` then also holds the
-geoid height at home (the project has no geoid model).
+Home is kept ellipsoidal: an autopilot's HOME_POSITION altitude (AMSL) gets the geoid
+undulation added, ours goes out AMSL. (Without the ``geoid`` extra AMSL and ellipsoidal heights
+are taken as equal, as :func:`shared.geoid.missing_reason` says.)
 
 A COMMAND_LONG ``MAV_CMD_USER_1`` (31010) addressed to ``sysid`` becomes a
 :class:`GnssOutageCommand` on ``cmd/gnss_outage``: ``param1`` 1 = start, 0 = stop; ``param2`` =
@@ -44,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from shared import keys
+from shared.geoid import amsl_to_ellipsoidal, ellipsoidal_to_amsl
 from shared.messages import GnssOutageCommand, NavSolution
 from shared.rotations import euler_from_quat
 from shared.service import gps_now_ns
@@ -137,11 +139,12 @@ class QgcLink:
         self.last_sent = now
         lat, lon, h = msg.lla
         h_home = self.home[2] if self.home is not None else h
+        h_amsl = ellipsoidal_to_amsl(h, lat, lon)
         vn, ve, vd = msg.v_n
         roll, pitch, yaw = (float(a) for a in euler_from_quat(np.asarray(msg.q_nb)))
         hdg = int(round(math.degrees(yaw) % 360.0 * 100)) % 36000
         self.conn.mav.global_position_int_send(
-            self._boot_ms(), _e7(lat), _e7(lon), int(round(h * 1000)),
+            self._boot_ms(), _e7(lat), _e7(lon), int(round(h_amsl * 1000)),
             int(round((h - h_home) * 1000)),
             int(round(vn * 100)), int(round(ve * 100)), int(round(vd * 100)), hdg,
         )  # fmt: skip
@@ -152,8 +155,9 @@ class QgcLink:
         """HOME_POSITION of the known home (local x, y, z and approach 0: no local frame)."""
         assert self.home is not None
         lat, lon, h = self.home
+        h_amsl = ellipsoidal_to_amsl(h, lat, lon)
         self.conn.mav.home_position_send(
-            _e7(lat), _e7(lon), int(round(h * 1000)), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
+            _e7(lat), _e7(lon), int(round(h_amsl * 1000)), 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
             0.0, 0.0, 0.0,
         )  # fmt: skip
 
@@ -190,8 +194,8 @@ class QgcLink:
     def _dispatch(self, m: Any, svc: Service) -> None:
         kind = m.get_type()
         if kind == "HOME_POSITION" and m.get_srcSystem() != self.sysid:
-            self.home = (math.radians(m.latitude * 1e-7), math.radians(m.longitude * 1e-7),
-                         m.altitude * 1e-3)  # fmt: skip
+            lat, lon = math.radians(m.latitude * 1e-7), math.radians(m.longitude * 1e-7)
+            self.home = (lat, lon, amsl_to_ellipsoidal(m.altitude * 1e-3, lat, lon))
             if self.home_source != "autopilot":
                 self.home_source, self.next_home = "autopilot", -math.inf
             return

@@ -6,16 +6,17 @@ lost. ``when``: ``coasting`` (default) sends only while the VDM is coasting (no 
 recently: the autopilot's receiver is out as well), ``always`` every solution. At most
 ``rate_hz`` messages a second.
 
-Fields: ``lat``/``lon`` [deg 1e7] and ``alt`` [m] of the solution (``alt`` is the ellipsoidal
-height: the project has no geoid model, so an autopilot reading it as AMSL is off by the geoid
-height, ``docs/conventions.md``); ``vn``/``ve``/``vd`` [m/s]; ``horiz_accuracy`` = hypot of
+Fields: ``lat``/``lon`` [deg 1e7] and ``alt`` [m] of the solution (``alt`` AMSL, as MAVLink
+defines it: the ellipsoidal height minus the geoid undulation, :mod:`shared.geoid`; without the
+``geoid`` extra the ellipsoidal height); ``vn``/``ve``/``vd`` [m/s]; ``horiz_accuracy`` = hypot of
 the north/east 1-sigma, ``vert_accuracy`` the down 1-sigma [m], ``speed_accuracy`` the largest
 velocity 1-sigma [m/s]; ``hdop``/``vdop`` the same accuracies (a 1-m range error); GPS week and
 milliseconds of the week from the solution's GPS time (counted from 1980-01-06), ``time_usec``
 its UTC as UNIX time [us] (:mod:`shared.gpstime`);
 ``fix_type`` 3 (3D) while the VDM is healthy, 0 (no fix) when its health flags are up, so the
-autopilot stops using it; ``satellites_visible`` a nominal count (autopilots refuse fixes with
-few satellites; the VDM has none); ``yaw`` 0 (not given).
+autopilot stops using it (not for ``overload`` alone: an epoch run with load shedding,
+``services/vdm/shed.py``, is a valid solution); ``satellites_visible`` a nominal count (autopilots
+refuse fixes with few satellites; the VDM has none); ``yaw`` 0 (not given).
 """
 
 from __future__ import annotations
@@ -25,8 +26,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from shared.geoid import ellipsoidal_to_amsl
 from shared.gpstime import gps_ns_to_unix_us, gps_week_ms
 from shared.messages import NavSolution
+from vdm_estimator.core.health import OVERLOAD
 
 WHEN = ("coasting", "always")
 FIX_3D, NO_FIX = 3, 0
@@ -46,10 +49,10 @@ def gps_input_fields(msg: NavSolution, gps_id: int = 0) -> dict[str, Any]:
         "ignore_flags": 0,
         "time_week_ms": week_ms,
         "time_week": week,
-        "fix_type": FIX_3D if msg.health == 0 else NO_FIX,
+        "fix_type": FIX_3D if msg.health & ~OVERLOAD == 0 else NO_FIX,
         "lat": int(round(math.degrees(msg.lla[0]) * 1e7)),
         "lon": int(round(math.degrees(msg.lla[1]) * 1e7)),
-        "alt": float(msg.lla[2]),
+        "alt": ellipsoidal_to_amsl(float(msg.lla[2]), msg.lla[0], msg.lla[1]),
         "hdop": h_acc,
         "vdop": v_acc,
         "vn": float(msg.v_n[0]),

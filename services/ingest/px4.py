@@ -1,19 +1,18 @@
 """PX4 MAVLink messages -> VDMNav messages (pure conversions, no I/O).
 
-Autopilot stamps (``time_usec`` / ``time_boot_ms``) are autopilot time; sensors are re-stamped
-in GPS time with a :class:`~services.time_sync.rls.ClockModel` fed by the same clock pairs
-that ingest publishes on ``time/sync``. Conventions: HIGHRES_IMU / SCALED_IMU accelerations
-are specific force in body FRD (m/s^2; SCALED_IMU in milli-g), rates rad/s (SCALED_IMU
-mrad/s); GPS_RAW_INT gives lat/lon [degE7], height [mm] (ellipsoidal when ``alt_ellipsoid`` is
-set, else MSL), horizontal speed and course only (vertical velocity published as 0 with a
-5 m/s sigma); servo PWM is normalised as throttle ``(pwm-1000)/1000`` and surfaces
-``(pwm-1500)/500``. Air data: HIGHRES_IMU's pressure fields (those its ``fields_updated`` marks)
-and SCALED_PRESSURE (hPa) give a baro (the pressure altitude, ISA on the 1013.25 hPa datum: its
-offset from the ellipsoidal height is the VDM's baro offset state) and, from the differential
-pressure, a true airspeed ``sqrt(2 dp / rho)`` with ``rho`` the ISA density at the pressure
-altitude (the messages' temperatures are the sensors' own, not the air's; 10 K off would move
-the airspeed by 1.7 %, inside what the pitot check validates). VFR_HUD carries no time stamp
-and is not used.
+Autopilot stamps (``time_usec`` / ``time_boot_ms``) are autopilot time; sensors are re-stamped in
+GPS time with a :class:`~services.time_sync.rls.ClockModel` fed by the same clock pairs that ingest
+publishes on ``time/sync``. Conventions: HIGHRES_IMU / SCALED_IMU accelerations are specific force
+in body FRD (m/s^2; SCALED_IMU in milli-g), rates rad/s (SCALED_IMU mrad/s); GPS_RAW_INT gives
+lat/lon [degE7], height [mm] (ellipsoidal when ``alt_ellipsoid`` is set, else MSL plus the geoid
+undulation, :mod:`shared.geoid`), horizontal speed and course only (vertical velocity published as 0
+with a 5 m/s sigma); servo PWM is normalised as throttle ``(pwm-1000)/1000`` and surfaces
+``(pwm-1500)/500``. Air data: HIGHRES_IMU's pressure fields (those its ``fields_updated`` marks) and
+SCALED_PRESSURE (hPa) give a baro (the pressure altitude, ISA on the 1013.25 hPa datum: its offset
+from the ellipsoidal height is the VDM's baro offset state) and, from the differential pressure, a
+true airspeed ``sqrt(2 dp / rho)`` with ``rho`` the ISA density at the pressure altitude (the
+messages' temperatures are the sensors' own, not the air's; 10 K off would move the airspeed by 1.7
+%, inside what the pitot check validates). VFR_HUD carries no time stamp and is not used.
 """
 
 from __future__ import annotations
@@ -23,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from shared.atmosphere import isa_density, pressure_altitude
+from shared.geoid import amsl_to_ellipsoidal
 from shared.gpstime import unix_us_to_gps_ns
 from shared.messages import Airspeed, Baro, GnssPos, GnssVel, ImuSample
 from vdm_estimator.sensor_sigma import NO_SIGMA  # the messages carry none: the config's applies
@@ -116,13 +116,16 @@ def gnss(msg: Any, t_ns: int) -> tuple[GnssPos, GnssVel] | None:
     if msg.fix_type < 3:
         return None
     lat, lon = math.radians(msg.lat * 1e-7), math.radians(msg.lon * 1e-7)
-    alt_mm = msg.alt_ellipsoid if getattr(msg, "alt_ellipsoid", 0) else msg.alt
+    if getattr(msg, "alt_ellipsoid", 0):
+        h = msg.alt_ellipsoid * 1e-3
+    else:  # AMSL (MAVLink 1, or no ellipsoidal height): add the geoid undulation
+        h = amsl_to_ellipsoidal(msg.alt * 1e-3, lat, lon)
     h_sig = msg.h_acc * 1e-3 if getattr(msg, "h_acc", 0) else 2.5
     v_sig = msg.v_acc * 1e-3 if getattr(msg, "v_acc", 0) else 2 * h_sig
     speed = msg.vel * 1e-2 if msg.vel != 65535 else 0.0
     cog = math.radians(msg.cog * 1e-2) if msg.cog != 65535 else 0.0
     s_vel = msg.vel_acc * 1e-3 if getattr(msg, "vel_acc", 0) else 0.5
-    pos = GnssPos(t_ns, SOURCE, (lat, lon, alt_mm * 1e-3), (h_sig, h_sig, v_sig))
+    pos = GnssPos(t_ns, SOURCE, (lat, lon, h), (h_sig, h_sig, v_sig))
     vel = GnssVel(
         t_ns, SOURCE, (speed * math.cos(cog), speed * math.sin(cog), 0.0), (s_vel, s_vel, 5.0)
     )

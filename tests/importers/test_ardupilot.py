@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shared import keys
+from shared import geoid, keys
 from shared.flightlog import read_flight
 from shared.gpstime import LEAP_S
 from tests.importers.dataflash_file import DataFlash
@@ -61,7 +61,8 @@ def test_dataflash_import(tmp_path: Path) -> None:
     assert log.count(keys.IMU) == 500 and log.count(keys.GNSS_POS) == 24
     pos = log.stream(keys.GNSS_POS)[0]
     assert pos.t_ns == GPS0_NS + 200_000_000
-    assert pos.lla == pytest.approx((np.radians(47.0), np.radians(8.0), 500.0))
+    n = geoid.undulation(np.radians(47.0), np.radians(8.0)) or 0.0  # Alt is AMSL
+    assert pos.lla == pytest.approx((np.radians(47.0), np.radians(8.0), 500.0 + n))
     assert log.stream(keys.GNSS_VEL)[0].v_n == pytest.approx((0.0, 20.0, -1.0), abs=1e-6)
     # throttle C3 (1600-1000)/1000; aileron avg(C1 (1700-1500)/400, C5 reversed -(0.5)) = 0;
     # elevator C2 (1200 - trim 1400)/(1400-1100) = -2/3 -> negated; rudder C4 -0.5 -> negated

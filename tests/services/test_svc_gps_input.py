@@ -18,8 +18,9 @@ from svc_helpers import free_port, query_status, spawn_service, stop_service, wa
 from synth import nav
 
 from services.ingest.gps_input import NO_FIX, GpsInputFeed, gps_input_fields
-from shared import keys
+from shared import geoid, keys
 from shared.messages import encode
+from vdm_estimator.core.health import OVERLOAD
 from vdm_estimator.sim.scenarios import T0_GPS_S
 
 GPS_EPOCH = datetime(1980, 1, 6, tzinfo=UTC)
@@ -54,10 +55,15 @@ def test_fields_and_health() -> None:
     sol = dataclasses.replace(nav(T_NS, [100.0, -50.0, -80.0], "vdm"), v_n=(20.0, -3.0, 0.5))
     f = gps_input_fields(sol)
     assert f["fix_type"] == 3 and f["time_usec"] == int(NOON.timestamp()) * 1_000_000
-    assert f["lat"] == round(math.degrees(sol.lla[0]) * 1e7) and f["alt"] == sol.lla[2]
+    n = geoid.undulation(sol.lla[0], sol.lla[1]) or 0.0  # GPS_INPUT's alt is AMSL
+    assert f["lat"] == round(math.degrees(sol.lla[0]) * 1e7)
+    assert f["alt"] == pytest.approx(sol.lla[2] - n, abs=1e-9)
     assert (f["vn"], f["ve"], f["vd"]) == (20.0, -3.0, 0.5)
     assert f["horiz_accuracy"] == pytest.approx(math.hypot(2.0, 2.0)) and f["vert_accuracy"] == 3.0
     assert gps_input_fields(dataclasses.replace(sol, health=4))["fix_type"] == NO_FIX
+    # an epoch run with load shedding is a valid solution; with another bit it is not
+    assert gps_input_fields(dataclasses.replace(sol, health=OVERLOAD))["fix_type"] == 3
+    assert gps_input_fields(dataclasses.replace(sol, health=OVERLOAD | 4))["fix_type"] == NO_FIX
 
 
 def _pair() -> tuple[mavutil.mavfile, mavutil.mavfile]:

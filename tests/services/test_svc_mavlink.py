@@ -167,3 +167,19 @@ def test_px4_peer_feeds_ingest(session: zenoh.Session, router_endpoint: str) -> 
         for m in air:
             v = m.h_m if isinstance(m, Baro) else m.tas_mps
             assert v == pytest.approx(value, abs=0.1)
+
+
+def test_gps_raw_int_amsl_gets_the_geoid_undulation() -> None:
+    """GPS_RAW_INT without ``alt_ellipsoid`` (MAVLink 1, or a receiver without it): ``alt`` is
+    AMSL, so the ellipsoidal height is alt + N; with it, ``alt_ellipsoid`` is taken as it is."""
+    from shared import geoid
+
+    mav = mavutil.mavlink.MAVLink(None)
+    args = (0, 3, 473_977_000, 85_456_000, 500_000, 80, 120, 2000, 9000, 12)
+    amsl = px4.gnss(mav.gps_raw_int_encode(*args), 0)
+    ell = px4.gnss(mav.gps_raw_int_encode(*args, alt_ellipsoid=548_000), 0)
+    assert amsl is not None and ell is not None
+    lat, lon = math.radians(47.3977), math.radians(8.5456)
+    n = geoid.undulation(lat, lon) or 0.0
+    assert amsl[0].lla[2] == pytest.approx(500.0 + n, abs=1e-6)
+    assert ell[0].lla[2] == pytest.approx(548.0)

@@ -19,6 +19,7 @@ from synth import T0, lla, nav
 
 from services.gcs_bridge.qgc import QgcLink
 from services.gcs_bridge.qgc_status import HORIZ_POS, PRED_POS, VALID, estimator_flags
+from shared import geoid
 from shared.service import Service, ServiceConfig
 from shared.zenoh_session import ZenohSettings
 from vdm_estimator.core import health as hm
@@ -109,7 +110,11 @@ def test_attitude_rates_and_altitude_above_home(rig: Rig) -> None:
     gp, home = rig.of("GLOBAL_POSITION_INT")[0], rig.of("HOME_POSITION")[0]
     assert abs(gp.relative_alt - 20_000) <= 1, got  # 30 m up, home 10 m up
     assert abs(home.latitude - math.degrees(fix[0]) * 1e7) <= 1
-    assert home.altitude == round(fix[2] * 1000)
+    # both AMSL on the wire (the geoid undulation taken off our ellipsoidal heights)
+    n = geoid.undulation(fix[0], fix[1]) or 0.0
+    assert abs(home.altitude - round((fix[2] - n) * 1000)) <= 1
+    n_sol = geoid.undulation(sol.lla[0], sol.lla[1]) or 0.0
+    assert abs(gp.alt - round((sol.lla[2] - n_sol) * 1000)) <= 1
 
     # the autopilot's HOME_POSITION (system 1, e.g. through a MAVLink router) wins
     rig.peer.mav.srcSystem, rig.peer.mav.srcComponent = 1, 1
@@ -120,8 +125,11 @@ def test_attitude_rates_and_altitude_above_home(rig: Rig) -> None:
     rig.link.send_solution(sol)
     rig.exchange(kinds("GLOBAL_POSITION_INT", "HOME_POSITION"))
     gp, home = rig.of("GLOBAL_POSITION_INT")[0], rig.of("HOME_POSITION")[0]
-    assert abs(gp.relative_alt - round((sol.lla[2] - 290.0) * 1000)) <= 1
-    assert (home.latitude, home.longitude, home.altitude) == ap_home
+    # its altitude is AMSL: home is kept ellipsoidal (the undulation added), sent back AMSL
+    n_ap = geoid.undulation(math.radians(47.3977), math.radians(8.5456)) or 0.0
+    assert abs(gp.relative_alt - round((sol.lla[2] - 290.0 - n_ap) * 1000)) <= 1
+    assert (home.latitude, home.longitude) == ap_home[:2]
+    assert abs(home.altitude - ap_home[2]) <= 1
     rig.link.see_fix(fix)  # a fix does not override the autopilot's home
     assert rig.link.home_source == "autopilot"
 

@@ -19,6 +19,7 @@ import numpy as np
 from shared import keys
 from shared import messages as m
 from shared.earth import ned_to_lla
+from shared.geoid import amsl_to_ellipsoidal
 from shared.gpstime import gps_ns_to_unix_us, week_ms_to_gps_ns
 from shared.rotations import quat_from_euler
 from vdm_estimator.importers.ardupilot_read import ApLog, Table
@@ -92,7 +93,8 @@ def imu(tab: Table, c: ClockMap) -> Out:
 
 
 def gnss(tab: Table, gpa: Table | None, c: ClockMap) -> Out:
-    """GPS (3D fixes; Alt is AMSL) + GPA accuracies -> GnssPos, GnssVel."""
+    """GPS (3D fixes; Alt is AMSL: the geoid undulation is added, :mod:`shared.geoid`) + GPA
+    accuracies -> GnssPos, GnssVel."""
     ok = _gps_ok(tab)
     t = c.gps_ns_of(tab["TimeUS"])
     spd, crs = np.asarray(tab["Spd"], float), np.radians(np.asarray(tab["GCrs"], float))
@@ -105,11 +107,8 @@ def gnss(tab: Table, gpa: Table | None, c: ClockMap) -> Out:
             acc[k] = np.where(np.asarray(src[k], float) > 0, np.asarray(src[k], float), acc[k])
     for i in np.nonzero(ok)[0].tolist():
         ti = int(t[i])
-        lla = (
-            float(np.radians(tab["Lat"][i])),
-            float(np.radians(tab["Lng"][i])),
-            float(tab["Alt"][i]),
-        )
+        lat, lon = float(np.radians(tab["Lat"][i])), float(np.radians(tab["Lng"][i]))
+        lla = (lat, lon, amsl_to_ellipsoidal(float(tab["Alt"][i]), lat, lon))
         h, v, s = float(acc["HAcc"][i]), float(acc["VAcc"][i]), float(acc["SAcc"][i])
         vel = (float(spd[i] * np.cos(crs[i])), float(spd[i] * np.sin(crs[i])), float(vz[i]))
         yield keys.GNSS_POS, m.GnssPos(ti, "ardupilot", lla, (h, h, v)), ti
