@@ -19,10 +19,19 @@ from services.gcs_bridge.serve_address import ServeAddress
 from services.up import Graph, GraphOptions, qgc_extra
 from services.vdm.service import NAV_VDM_REPLAY
 from shared import keys
-from shared.messages import GnssOutageCommand, MessageError, NavSolution, decode, encode
+from shared.commands import ack_key
+from shared.messages import (
+    CommandAck,
+    GnssOutageCommand,
+    MessageError,
+    NavSolution,
+    decode,
+    encode,
+)
 from vdm_estimator.solution import Solution
 
 NAV_KEYS = (keys.NAV_VDM, NAV_VDM_REPLAY, keys.NAV_GIINAV)
+OUTAGE_RETRY_S = 1.0  # the scripted outage is put again after this long without an answer
 
 
 class NavCollector:
@@ -142,18 +151,37 @@ def put_outage(
 
 
 def collect_with_outage(g: Graph, col: NavCollector, at_ns: int, outage_s: float) -> bool:
-    """Collect solutions while ingest runs; an outage of ``outage_s`` flight seconds from flight
-    time ``at_ns`` is put as soon as the flight clock runs (scheduled, so its flight time does
-    not depend on how fast the put or the solutions travel). Returns whether it was put."""
+    """Collect solutions while ingest runs, with an outage of ``outage_s`` flight seconds from
+    flight time ``at_ns`` (scheduled, so its flight time does not depend on how fast the put or
+    the solutions travel). The put is repeated every ``OUTAGE_RETRY_S`` until ingest accepts it
+    on ``ack/ingest`` (a put before ingest subscribed is lost; the collector's own flight clock
+    is not waited for: a starved collector saw it too late at high speeds). Returns whether it
+    was accepted."""
     assert g.session is not None
-    injected = False
-    while g.procs["ingest"].poll() is None:
-        time.sleep(0.01)
-        col.drain()
-        if not injected and 0 < col.flight_ns < at_ns:
-            put_outage(g.session, g.o.vehicle, outage_s, at_ns)
-            injected = True
+    acks: queue.SimpleQueue[bytes] = queue.SimpleQueue()
+    key = keys.key(ack_key("ingest"), g.o.vehicle)
+    sub = g.session.declare_subscriber(key, lambda sample: acks.put(sample.payload.to_bytes()))
+    injected, next_put = False, 0.0
+    try:
+        while g.procs["ingest"].poll() is None:
+            time.sleep(0.01)
+            col.drain()
+            if not injected and time.monotonic() >= next_put:
+                put_outage(g.session, g.o.vehicle, outage_s, at_ns)
+                next_put = time.monotonic() + OUTAGE_RETRY_S
+            while not injected and not acks.empty():
+                injected = _accepted_outage(acks.get())
+    finally:
+        sub.undeclare()
     return injected
+
+
+def _accepted_outage(payload: bytes) -> bool:
+    try:
+        ack = decode(payload)
+    except MessageError:
+        return False
+    return isinstance(ack, CommandAck) and ack.command == keys.CMD_GNSS_OUTAGE and ack.accepted
 
 
 def run_graph_demo(
@@ -187,7 +215,7 @@ def run_graph_demo(
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
-        collect_with_outage(g, col, info.t0_ns + round(outage_at_s * 1e9), outage_s)
+        injected = collect_with_outage(g, col, info.t0_ns + round(outage_at_s * 1e9), outage_s)
         g.wait_replay(stop)
         col.drain()
         dropped = g.dropped()
@@ -197,6 +225,8 @@ def run_graph_demo(
             "t0_ns": info.t0_ns, "outages": [[outage_at_s, outage_s]],
             "graph_speed": speed, "graph_dropped": dropped}  # fmt: skip
     print(drop_line(dropped), flush=True)
+    if not injected:
+        print("graph: the outage was NOT injected: ingest never accepted it", flush=True)
     sol = Solution(meta)
     vdm, gii = col.final_vdm(), [m for m, _ in col.rows[keys.NAV_GIINAV]]
     if vdm:
@@ -208,6 +238,7 @@ def run_graph_demo(
     path = Path(out_dir) / "graph_solution.npz"
     sol.save(path)
     return {"rrd": o.rrd, "solution": path, "record": o.record, "codes": codes, "dropped": dropped,
+            "injected": injected,
             "latency_ms": col.latency_ms(), "collector": col}  # fmt: skip
 
 

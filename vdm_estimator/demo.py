@@ -96,6 +96,9 @@ def run(args: argparse.Namespace) -> int:
         if bad:
             print(f"error: services exited with {bad}")
             return 1
+        if not res["injected"]:
+            print("error: the outage was not injected (see above): no outage to evaluate")
+            return 1
         extra = f", rerun recording {res['rrd']}, traffic log {res['record']}"
     ev = ["evaluate", str(sol), "--reference", str(flight), "--json", str(out / "evaluation.json"),
           "--plots", str(out / "plots")]  # fmt: skip

@@ -13,8 +13,9 @@ missing data never stalls the solution.
 
 Load shedding (:attr:`ResourceManager.span`, set by the owner; 1 = every epoch, the default and
 what the offline runner always uses): with ``span = n > 1`` the filter runs only every n-th
-epoch, one prediction over ``n * period`` with the command in force at its start (so the
-commands of the skipped epochs are never used), and fuses at the run epoch ``j``:
+epoch (once ``n`` epochs are due: whole spans only), one prediction over ``n * period`` with the
+command in force at its start (so the commands of the skipped epochs are never used), and fuses
+at the run epoch ``j``:
 
 - of a stream faster than the span (the IMU, and baro/airspeed/rpm when the span is longer
   than their period), only the samples of epoch ``j`` itself; those of the skipped epochs are
@@ -313,9 +314,9 @@ class ResourceManager:
             timers = [s.timer for s in self.streams.values()]
             while True:
                 t_k = self.t_ns
-                span = min(self.span, (now_ns - t_k) // self.period_ns)
-                if span < 1:
-                    break
+                span = self.span
+                if t_k + span * self.period_ns > now_ns:
+                    break  # whole spans only (an overloaded filter is behind anyway)
                 j = self.k + span
                 due = t_k + (span + 1) * self.period_ns - self._half
                 if self._must_wait(timers, due, now_ns):
