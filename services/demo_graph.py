@@ -43,10 +43,11 @@ class NavCollector:
         self.flight_ns = 0
         self.rows: dict[str, list[tuple[NavSolution, int]]] = {k: [] for k in NAV_KEYS}
         self.imu_wall: dict[int, int] = {}
+        self.gnss_ns: list[int] = []  # stamps of the GNSS fixes ingest published
         self.rejected = 0
         self._subs = [
             session.declare_subscriber(keys.key(s, vehicle), self._cb(s))
-            for s in (*NAV_KEYS, keys.IMU)
+            for s in (*NAV_KEYS, keys.IMU, keys.GNSS_POS)
         ]
 
     def _cb(self, suffix: str) -> Any:
@@ -72,6 +73,8 @@ class NavCollector:
             if suffix == keys.IMU:
                 self.flight_ns = max(self.flight_ns, msg.t_ns)
                 self.imu_wall[msg.t_ns] = wall
+            elif suffix == keys.GNSS_POS:
+                self.gnss_ns.append(msg.t_ns)
             elif isinstance(msg, NavSolution):
                 self.rows[suffix].append((msg, wall))
 
@@ -227,6 +230,13 @@ def run_graph_demo(
     print(drop_line(dropped), flush=True)
     if not injected:
         print("graph: the outage was NOT injected: ingest never accepted it", flush=True)
+    a_ns = info.t0_ns + round(outage_at_s * 1e9)
+    leaked = [t for t in col.gnss_ns if a_ns <= t < a_ns + round(outage_s * 1e9)]
+    if injected and leaked:
+        print(f"graph: the outage started late: ingest published {len(leaked)} fixes in it, the "
+              f"last at +{(max(leaked) - a_ns) * 1e-9:.1f} s (its put was accepted after that "
+              "flight time: replay too fast for this machine), so the graph's outage was shorter "
+              "than the offline one", flush=True)  # fmt: skip
     sol = Solution(meta)
     vdm, gii = col.final_vdm(), [m for m, _ in col.rows[keys.NAV_GIINAV]]
     if vdm:
@@ -238,7 +248,7 @@ def run_graph_demo(
     path = Path(out_dir) / "graph_solution.npz"
     sol.save(path)
     return {"rrd": o.rrd, "solution": path, "record": o.record, "codes": codes, "dropped": dropped,
-            "injected": injected,
+            "injected": injected, "leaked_fixes": len(leaked),
             "latency_ms": col.latency_ms(), "collector": col}  # fmt: skip
 
 
