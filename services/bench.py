@@ -151,6 +151,7 @@ def print_speed(res: dict[str, Any]) -> None:
     print(f"  {res['speed']:5g}x  replay {res['replay_wall_s']:6.1f} s  "
           f"drained {res['drained']!s:5s}  dropped {d}  vdm epochs {res['n_vdm']}  "
           f"rollbacks {vdm['counters'].get('rollbacks')}  "
+          f"shed epochs {vdm['counters'].get('shed_epochs')}  "
           f"batch_max {vdm['metrics'].get('batch_max')}")  # fmt: skip
 
 
