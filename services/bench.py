@@ -6,8 +6,11 @@
   stamp (both through the router, so the publish -> collector hop cancels to first order).
   Median, p99, max in ms.
 - ``speed FLIGHT --speeds 5,8,10``: the graph at each speed; after the drain it reads every
-  service's status and reports the ``dropped`` counters (inbox overflow) and the VDM's
-  ``late``/``rollbacks``: the fastest speed with no drop anywhere is the answer.
+  service's status and reports the ``dropped`` counters (inbox overflow), the VDM's
+  ``late``/``rollbacks``/``shed_epochs``, every service's inbox peak (its status samples) and
+  the lag: how long after the replay's end the graph drained. The fastest speed quoted as
+  lossless is one with nothing dropped and every inbox peak under half the inbox
+  (:func:`verdict`: at least 50 % margin).
 - ``resources FLIGHT [--speed 1]``: CPU time (``/proc/<pid>/stat`` utime+stime) and memory
   (``/proc/<pid>/status`` VmHWM, VmRSS) of each process at the end of the replay.
 - ``soak FLIGHT [--speed 1] [--rss-every 30] [--warmup 120] [--limit S]``: the graph replays
@@ -35,12 +38,24 @@ from typing import Any
 import numpy as np
 
 from services.demo_graph import NavCollector
-from services.soak import add_soak_args, soak_main, status_mb
+from services.soak import InboxWatch, add_soak_args, soak_main, status_mb
 from services.up import Graph, GraphOptions, free_port
 from shared import keys
+from shared.service import INBOX_SIZE
 
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 SETTLE_S = 5.0  # latency statistics "steady": solutions this long after the first [s]
+MARGIN = 0.5  # lossless "with margin": every inbox peak under this fraction of the inbox
+
+
+def verdict(dropped: dict[str, int], peaks: dict[str, int], capacity: int = INBOX_SIZE) -> str:
+    """``lossless`` (nothing dropped, every inbox peak under ``MARGIN`` of ``capacity``),
+    ``lossless, margin under 50 %`` or ``lossy`` (a service dropped samples or reported none)."""
+    if any(n != 0 for n in dropped.values()):
+        return "lossy"
+    if any(p >= MARGIN * capacity for p in peaks.values()):
+        return "lossless, margin under 50 %"
+    return "lossless"
 
 
 def percentiles(a: np.ndarray) -> dict[str, float]:
@@ -98,13 +113,17 @@ def run_graph(
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
+        watch = InboxWatch(g.session, o.vehicle)
         t0 = time.monotonic()
         while g.procs["ingest"].poll() is None:
             time.sleep(0.05)
             col.drain()
         t_replay = time.monotonic() - t0
         drained = g.wait_replay(stop)
+        t_drain = time.monotonic() - t0 - t_replay
         col.drain()
+        peaks = watch.peaks()
+        watch.close()
         status = {n: g.status(n) for n in g.procs if n not in ("router", "ingest")}
         for name, p in g.procs.items():
             if p.poll() is None:
@@ -115,6 +134,8 @@ def run_graph(
         "speed": speed,
         "replay_wall_s": t_replay,
         "drained": drained,
+        "lag_s": t_drain,
+        "inbox_peak": peaks,
         "codes": codes,
         **latencies(col, out_dir),
         "status": {
@@ -148,8 +169,10 @@ def print_speed(res: dict[str, Any]) -> None:
     """One line of the speed sweep."""
     d = dropped(res)
     vdm = res["status"].get("vdm") or {"counters": {}, "metrics": {}}
-    print(f"  {res['speed']:5g}x  replay {res['replay_wall_s']:6.1f} s  "
-          f"drained {res['drained']!s:5s}  dropped {d}  vdm epochs {res['n_vdm']}  "
+    print(f"  {res['speed']:5g}x  {verdict(d, res['inbox_peak'])}  "
+          f"replay {res['replay_wall_s']:6.1f} s  drained {res['drained']!s:5s} "
+          f"{res['lag_s']:.1f} s after it  dropped {d}  inbox peak {res['inbox_peak']}  "
+          f"vdm epochs {res['n_vdm']}  "
           f"rollbacks {vdm['counters'].get('rollbacks')}  "
           f"shed epochs {vdm['counters'].get('shed_epochs')}  "
           f"batch_max {vdm['metrics'].get('batch_max')}")  # fmt: skip

@@ -61,3 +61,12 @@ def test_soak_of_a_short_replay(tmp_path: Path) -> None:
     assert math.isnan(res["rss_mb"]["ingest"][-1])  # ingest exits at the replay's end
     assert {"vdm", "giinav", "gcs_bridge"} <= res["inbox_peak"].keys()
     assert set(SERVICES) - {"router"} <= res["dropped"].keys()
+
+
+def test_speed_verdict_needs_half_the_inbox_free() -> None:
+    from services.bench import verdict
+
+    assert verdict({"vdm": 0, "giinav": 0}, {"vdm": 49_999, "giinav": 10}, 100_000) == "lossless"
+    assert verdict({"vdm": 0}, {"vdm": 50_000}, 100_000) == "lossless, margin under 50 %"
+    assert verdict({"vdm": 3, "giinav": 0}, {"vdm": 100}, 100_000) == "lossy"
+    assert verdict({"vdm": -1}, {}, 100_000) == "lossy"  # a service that reported no status
