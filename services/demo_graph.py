@@ -212,13 +212,14 @@ def run_graph_demo(
     info = read_flight(flight).info
     o = GraphOptions(Path(flight), Path(out_dir), speed, port, cc=cc, giinav_every=giinav_every,
                      extra=qgc_extra(qgc), nice=nice, rerun_serve=rerun_serve)  # fmt: skip
+    a_ns = info.t0_ns + round(outage_at_s * 1e9)  # the outage's start, flight time
     stop = threading.Event()
     with Graph(o) as g:
         assert g.session is None
         g.start(stop)
         assert g.session is not None
         col = NavCollector(g.session, o.vehicle)
-        injected = collect_with_outage(g, col, info.t0_ns + round(outage_at_s * 1e9), outage_s)
+        injected = collect_with_outage(g, col, a_ns, outage_s)
         g.wait_replay(stop)
         col.drain()
         dropped = g.dropped()
@@ -230,7 +231,6 @@ def run_graph_demo(
     print(drop_line(dropped), flush=True)
     if not injected:
         print("graph: the outage was NOT injected: ingest never accepted it", flush=True)
-    a_ns = info.t0_ns + round(outage_at_s * 1e9)
     leaked = [t for t in col.gnss_ns if a_ns <= t < a_ns + round(outage_s * 1e9)]
     if injected and leaked:
         print(f"graph: the outage started late: ingest published {len(leaked)} fixes in it, the "
@@ -248,7 +248,7 @@ def run_graph_demo(
     path = Path(out_dir) / "graph_solution.npz"
     sol.save(path)
     return {"rrd": o.rrd, "solution": path, "record": o.record, "codes": codes, "dropped": dropped,
-            "injected": injected, "leaked_fixes": len(leaked),
+            "injected": injected,
             "latency_ms": col.latency_ms(), "collector": col}  # fmt: skip
 
 

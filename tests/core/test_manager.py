@@ -14,16 +14,19 @@ MS = 1_000_000
 T0 = 1_000_000_000_000
 
 
-def make(retention_s: float = 1.0) -> ResourceManager:
+def make(
+    retention_s: float = 1.0, vel: StreamSpec | None = None, capacity: int = 256
+) -> ResourceManager:
+    """Toy filter at 100 Hz: position at 5 Hz, velocity as ``vel`` (default 10 Hz)."""
     ekf = EKF(ToyPlatform(), np.zeros(3), np.diag([4.0, 1.0, 0.01]))
     return ResourceManager(
         ekf,
-        [(ToyPos(), StreamSpec(0.2, 0.35)), (ToyVel(), StreamSpec(0.1, 0.05))],
+        [(ToyPos(), StreamSpec(0.2, 0.35)), (ToyVel(), vel or StreamSpec(0.1, 0.05))],
         StreamSpec(0.05, 0.03),
         t0_ns=T0,
         period_s=0.01,
         retention_s=retention_s,
-        capacity=256,
+        capacity=capacity,
         u0=np.zeros(1),
     )
 

@@ -6,12 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from vdm_estimator.core.ekf import EKF
 from vdm_estimator.core.manager import ResourceManager, StreamSpec
 
 from .test_manager import T0
+from .test_manager import make as make_toy
 from .test_manager import run as run_arrivals
-from .toy import ToyPlatform, ToyPos, ToyVel
 
 MS = 1_000_000
 SPAN = 4
@@ -19,19 +18,9 @@ POS_OFFSET_MS = 10  # position fixes fall in the epoch after a run epoch: always
 
 
 def make() -> ResourceManager:
-    """Toy filter at 100 Hz: position at 5 Hz (slower than the span), velocity at 100 Hz (the
-    fast, IMU-like stream)."""
-    ekf = EKF(ToyPlatform(), np.zeros(3), np.diag([4.0, 1.0, 0.01]))
-    return ResourceManager(
-        ekf,
-        [(ToyPos(), StreamSpec(0.2, 0.35)), (ToyVel(), StreamSpec(0.01, 0.0))],
-        StreamSpec(0.05, 0.03),
-        t0_ns=T0,
-        period_s=0.01,
-        retention_s=1.0,
-        capacity=1024,
-        u0=np.zeros(1),
-    )
+    """The toy filter with velocity at 100 Hz (the fast, IMU-like stream; position at 5 Hz is
+    slower than the span)."""
+    return make_toy(vel=StreamSpec(0.01, 0.0), capacity=1024)
 
 
 def data(n_s: float = 4.0) -> list[tuple[str, int, float]]:

@@ -424,10 +424,11 @@ class ResourceManager:
             s.nis = math.nan
             start = lo
             if span > 1:  # load shedding (module doc)
-                start = lo - (span - 1) * self.period_ns
+                span_lo = lo - (span - 1) * self.period_ns
                 if s.timer.period_ns < span * self.period_ns:
-                    self._shed(s, start, lo)
-                    start = lo
+                    self._shed(s, span_lo, lo)  # fast stream: the skipped epochs' samples
+                else:
+                    start = span_lo  # slow stream: every sample of the span
             for t, smp in s.buffer.between(start, hi):
                 if self.health is not None and not self.health.admit(s.sensor.name, t, smp.z,
                                                                      smp.R):  # fmt: skip
