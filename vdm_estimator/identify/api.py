@@ -25,6 +25,7 @@ from vdm_estimator.identify.report import (
     text_report,
 )
 from vdm_estimator.identify.solver import FitResult, fit
+from vdm_estimator.identify.validate import Validation, apply, validate
 
 GEOMETRY_KEYS = ("mass", "Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz", "S", "b", "c", "D")
 PLACEHOLDER = "placeholder_coefficients"
@@ -39,6 +40,8 @@ class Identification:
     report: str
     yaml_text: str
     window: tuple[float, float]
+    validation: Validation | None = None  #: the predictive validation (:func:`validated`)
+    sigma_floor: float = 0.2  #: as :func:`identify` was called (to rewrite the section)
 
 
 def load_identification_config(name_or_path: str | Path) -> PlatformConfig:
@@ -175,4 +178,27 @@ def identify(
         text_report(res, reps, label),
         coefficients_yaml(reps, cfg, label, sigma_floor=sigma_floor),
         win,
+        sigma_floor=sigma_floor,
+    )
+
+
+def validated(
+    ident: Identification, flight: str | Path, config: str | Path, cfg: PlatformConfig
+) -> Identification:
+    """``ident`` checked by navigation (:mod:`vdm_estimator.identify.validate`): when the
+    identified set does not navigate the validation outages better than the priors of
+    ``config`` (``cfg`` its identification view), every identified coefficient is written at its
+    prior. Without an identified coefficient there is nothing to compare (not run)."""
+    if not any(r.written == "identified" for r in ident.coefficients):
+        v = Validation((), note="no coefficient identified: the section is the priors")
+    else:
+        v = validate(flight, config, ident.yaml_text, ident.window)
+    reps = apply(ident.coefficients, v)
+    label = Path(str(flight)).name
+    return dataclasses.replace(
+        ident,
+        coefficients=reps,
+        report=text_report(ident.fit, reps, label) + "\n" + v.summary(),
+        yaml_text=coefficients_yaml(reps, cfg, label, sigma_floor=ident.sigma_floor),
+        validation=v,
     )

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from shared.progress import add_quiet_argument, command_progress
-from vdm_estimator.identify.api import identify, load_identification_config
+from vdm_estimator.identify.api import identify, load_identification_config, validated
 from vdm_estimator.identify.preprocess import NAV_SOURCE_TEXT, NAV_SOURCES, IdentificationError
 
 
@@ -63,6 +63,12 @@ def add_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) 
         help="identified sigma written >= this fraction of |value| (room for the filter to "
         "adapt; 0.2); a kept prior is written as it is",
     )  # fmt: skip
+    p.add_argument(
+        "--no-validate", action="store_true",
+        help="write the identified coefficients without checking that they navigate better than "
+        "the priors (by default the VDM flies outages inside the window with both: "
+        "vdm_estimator/identify/validate.py)",
+    )  # fmt: skip
     add_quiet_argument(p)
     p.set_defaults(func=run)
 
@@ -89,6 +95,10 @@ def run(args: argparse.Namespace) -> int:
             nuisance=not args.no_nuisance, use_prior=not args.no_prior,
             sigma_floor=args.sigma_floor, air=args.air_data,
         )  # fmt: skip
+        if not args.no_validate:
+            print("validating: navigating outages inside the window with the identified "
+                  "coefficients and with the priors", flush=True)  # fmt: skip
+            res = validated(res, args.flight, args.platform, cfg)
     except IdentificationError as exc:
         print(f"vdmnav identify: error: {exc}", file=sys.stderr)
         return 2

@@ -223,12 +223,12 @@ def identify_flight(spec: PlatformSpec, flight: Path, window: Span, folder: Path
     """``identify`` on ``window`` of ``flight`` from the navigation solution; writes the section
     (``identified_coefficients.yaml``) and the config (``identified.yaml``) into ``folder``."""
     from vdm_estimator.config import load_platform_config
-    from vdm_estimator.identify.api import identify, load_identification_config
+    from vdm_estimator.identify.api import identify, load_identification_config, validated
     from vdm_estimator.identify.flight import load_flight
 
     cfg = load_identification_config(spec.config)
     fi = load_flight(flight, NAV_SOURCE, cfg)
-    res = identify(fi, cfg, window)
+    res = validated(identify(fi, cfg, window), flight, spec.config, cfg)
     (folder / "identified_coefficients.yaml").write_text(
         f"# vdmnav identify {flight.name} --platform {spec.config} --window "
         f"{res.window[0]:g}:{res.window[1]:g} (navigation source: {fi.nav_source})\n"
@@ -246,7 +246,9 @@ def identify_flight(spec: PlatformSpec, flight: Path, window: Span, folder: Path
         "config": str(cfg_path),
         "identified": sum(w == "identified" for w in written),
         "identified_names": [r.name for r in res.coefficients if r.written == "identified"],
+        "refused_names": [r.name for r in res.coefficients if r.rejected],
         "coefficients": len(written),
+        "validation": res.validation.as_dict() if res.validation is not None else None,
     }
     (folder / "identify.json").write_text(json.dumps(summary, indent=2))
     return summary
@@ -424,9 +426,28 @@ def markdown(result: dict[str, Any]) -> str:
         f"the calibration flight from the navigation source `{idn['nav_source']}`: "
         f"{idn['identified']} of {idn['coefficients']} coefficients identified"
         + (f" ({', '.join(idn['identified_names'])})" if idn.get("identified_names") else "")
+        + (
+            f"; {len(idn['refused_names'])} determined but refused by the validation "
+            f"({', '.join(idn['refused_names'])})"
+            if idn.get("refused_names")
+            else ""
+        )
         + ", the others written at their prior."
         + _rates_text(result.get("rates_hz")),
     ]
+    val = idn.get("validation")
+    if val and val.get("adopted") is not None:
+        cells = "; ".join(
+            f"{s:.0f}+{d:.0f} s: {i:.1f} vs {p:.1f} m"
+            for (s, d), i, p in zip(val["spans_s"], val["identified_rms_m"], val["prior_rms_m"],
+                                    strict=True)
+        )  # fmt: skip
+        lines.append(
+            f"Validation inside the window (identified vs prior, horizontal RMS against the "
+            f"withheld GNSS fixes): {cells}: {'adopted' if val['adopted'] else 'refused'}."
+        )
+    elif val:
+        lines.append(f"Validation: not run ({val.get('note', '')}).")
     for fl in result["flights"]:
         w = ", ".join(f"{v:g}" for v in fl["wind_n"])
         lines += [

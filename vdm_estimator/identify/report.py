@@ -36,6 +36,8 @@ ANGLE_DEPENDENT: dict[str, tuple[str, ...]] = {
 #: in turbulence, an equation explaining less determines none of its coefficients (in calm
 #: air a low explained variance is a small signal, which the sigmas already reflect)
 MIN_EXPLAINED = 0.5
+#: what :attr:`CoefReport.written` says of a coefficient the validation did not adopt
+KEPT_VALIDATION = "kept prior (validation)"
 
 HINTS: dict[str, str] = {
     "C_FT": "throttle steps in level flight at several airspeeds (separates thrust from drag)",
@@ -80,6 +82,9 @@ class CoefReport:
     reason: str = ""  #: why not determined (empty when determined)
     sign: int = 0  #: the config's sign constraint (-1, 0, +1)
     sign_violated: bool = False  #: the estimate is on the wrong side of ``sign``
+    #: why a determined estimate is not written (``identify.validate``: the identified set did
+    #: not navigate better than the priors); empty when it is
+    rejected: str = ""
 
     @property
     def has_prior(self) -> bool:
@@ -90,9 +95,12 @@ class CoefReport:
     def written(self) -> str:
         """What the written section carries: ``identified``, ``kept prior`` (not determined),
         ``sign violated`` (the prior kept; without one, the kind's generic prior) or
-        ``flight, not determined`` (no prior to keep)."""
+        ``flight, not determined`` (no prior to keep), or :data:`KEPT_VALIDATION` (determined,
+        but the identified set failed its validation: the prior, or the kind's generic one)."""
         if self.sign_violated:
             return "sign violated"
+        if self.rejected:
+            return KEPT_VALIDATION
         if self.determined:
             return "identified"
         return "kept prior" if self.has_prior else "flight, not determined"
@@ -195,7 +203,7 @@ def text_report(res: FitResult, reps: list[CoefReport], label: str) -> str:
             f"{'+-'[r.sign < 0] if r.sign else ' '}     {'yes' if r.determined else 'NO ':10s}  "
             f"{r.written}"
         )
-    kept = [r.name for r in reps if r.written in ("kept prior", "sign violated")]
+    kept = [r.name for r in reps if r.written in ("kept prior", "sign violated", KEPT_VALIDATION)]
     if kept:
         lines.append(
             f"written at the a-priori value and sigma ({len(kept)} of {len(reps)}): "
@@ -240,13 +248,15 @@ def coefficients_yaml(
     for r in reps:
         est = f"estimate {r.value:.4g} +- {r.sigma:.3g}"
         value: float
-        if r.written in ("kept prior", "sign violated") and r.has_prior:
+        why = r.rejected or r.reason
+        if r.written in ("kept prior", "sign violated", KEPT_VALIDATION) and r.has_prior:
             value, sigma = r.prior, r.prior_sigma
-            src = f"a priori, {r.written} by vdmnav identify {label} ({r.reason}; {est})"
-        elif r.sign_violated and r.name in generic:  # no prior: the kind's generic one
+            src = f"a priori, {r.written} by vdmnav identify {label} ({why}; {est})"
+        elif (r.sign_violated or r.rejected) and r.name in generic:  # the kind's generic prior
             value, sigma = generic[r.name].value, generic[r.name].sigma
-            src = f"generic a priori of kind {cfg.kind}, sign violated by vdmnav identify "
-            src += f"{label} ({est})"
+            what = "sign violated" if r.sign_violated else KEPT_VALIDATION
+            src = f"generic a priori of kind {cfg.kind}, {what} by vdmnav identify "
+            src += f"{label} ({why}; {est})"
         else:
             value = float(f"{r.value:.6g}")
             sigma = float(f"{max(r.sigma, sigma_floor * abs(r.value), 1e-9):.4g}")
