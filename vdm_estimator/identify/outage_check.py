@@ -7,8 +7,10 @@ Protocol (the default :data:`STUDY`; every time is seconds after the flight's st
    loops), light turbulence, mean wind (-3, 4, 0) m/s, seed ``--seed``, 1590 s long.
 2. **Identification**: ``identify`` on its first 10 minutes (0-600 s) from the navigation
    solution (``--nav-source giinav``, the source a real user's log has: GiiNav's INS/GNSS
-   solution over the log, never the simulator's truth), with ``identify``'s defaults; the
-   ``coefficients:`` section it writes replaces the shipped config's (``identified.yaml``).
+   solution over the log, never the simulator's truth), with ``identify``'s defaults, its
+   validation included (``identify/validate.py``: the identified set is written only if it
+   navigates outages inside the window no worse than the priors); the ``coefficients:``
+   section it writes replaces the shipped config's (``identified.yaml``).
 3. **Outages in the same flight**: a 5-minute outage at 660 s (one minute after the calibration
    window) and an 8-minute outage at 1080 s (two minutes of GNSS after the first), 30 s of flight
    after it.
