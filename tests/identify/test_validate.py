@@ -26,7 +26,7 @@ from vdm_estimator.identify.validate import (
     adopts,
     apply,
     validate,
-    validation_spans,
+    validation_passes,
 )
 
 sim_runner = pytest.importorskip("vdm_estimator.sim.runner")
@@ -34,14 +34,18 @@ from vdm_estimator.sim import scenarios  # noqa: E402
 from vdm_estimator.sim.output import write_flight  # noqa: E402
 from vdm_estimator.sim.wind import WindConfig  # noqa: E402
 
-SHORT = Layout(lead_s=45.0, outage_s=25.0, gap_s=10.0)
+SHORT = Layout(lead_s=45.0, outage_s=25.0, gap_s=10.0, passes=1)
 
 
-def test_ten_minute_window_gets_two_outages_after_the_lead() -> None:
-    assert validation_spans((15.0, 600.0)) == ((135.0, 120.0), (315.0, 120.0))
-    assert validation_spans((0.0, 239.0)) == ()  # lead + one outage do not fit
-    assert validation_spans((0.0, 240.0)) == ((120.0, 120.0),)
+def test_ten_minute_window_gets_two_passes_of_two_outages_after_the_lead() -> None:
+    assert validation_passes((15.0, 600.0)) == (
+        ((135.0, 120.0), (315.0, 120.0)),
+        ((225.0, 120.0), (405.0, 120.0)),  # half a period later
+    )
+    assert validation_passes((0.0, 239.0)) == ()  # lead + one outage do not fit
+    assert validation_passes((0.0, 240.0)) == (((120.0, 120.0),),)  # the second pass does not
     assert LAYOUT.lead_s + LAYOUT.outage_s == 240.0
+    assert validation_passes((0.0, 600.0), SHORT)[0][:2] == ((45.0, 25.0), (80.0, 25.0))
 
 
 def test_adopted_only_when_no_worse_on_every_outage_and_better_on_the_mean() -> None:
@@ -124,3 +128,13 @@ def test_navigation_refuses_a_section_far_off_and_keeps_an_equal_one_out(
     same = validate(flight, "tp2", _section({}), (5.0, 90.0), SHORT)
     assert same.prior_rms == same.identified_rms  # the same config navigates the same
     assert same.adopted is False  # a tie keeps the priors
+
+
+def test_a_window_without_gnss_in_its_outages_is_not_validated_and_says_why(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    flight = _calm_flight(tmp_path_factory.mktemp("validate"))
+    late = Layout(lead_s=200.0, outage_s=25.0, gap_s=10.0, passes=1)  # past the flight's end
+    v = validate(flight, "tp2", _section({"C_FT1": 0.5}), (0.0, 400.0), late)
+    assert v.adopted is None and "cannot score the outages" in v.note
+    assert "no reference sample" in v.note and "not run" in v.summary()

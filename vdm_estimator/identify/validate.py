@@ -7,12 +7,14 @@ kept at their priors), so, as flight-test system identification validates an ide
 flight data by what it predicts (Klein and Morelli 2006, ch. 11), ``identify`` checks the set it
 would write by the use it is for:
 
-1. **Validation outages** (:func:`validation_spans`, :data:`LAYOUT`): inside the identification
-   window, after a lead of 120 s for the hand-over from GiiNav and the filter's convergence, as
-   many outages of 120 s as fit, 60 s of GNSS between them (two in a 10-minute window).
-2. **Navigation**: the VDM filter (``vdm``, the configured filter) over the flight up to the
-   window's end, GNSS withheld in those outages, once with the config as it is (the priors) and
-   once with the identified ``coefficients:`` section in its place.
+1. **Validation outages** (:func:`validation_passes`, :data:`LAYOUT`): inside the
+   identification window, after a lead of 120 s for the hand-over from GiiNav and the filter's
+   convergence, as many outages of 120 s as fit, 60 s of GNSS between them; and a second pass
+   with them all 90 s later (half their period), so that the outages cover the window evenly
+   (a 10-minute window: 135, 315 s and 225, 405 s after its start at 15 s).
+2. **Navigation**: per pass, the VDM filter (``vdm``, the configured filter) over the flight up
+   to the pass's last outage, GNSS withheld in its outages, once with the config as it is (the
+   priors) and once with the identified ``coefficients:`` section in its place.
 3. **Score**: horizontal RMS over each validation outage against the withheld GNSS fixes
    (``vdmnav evaluate``'s GNSS reference: a real user's log has no truth; both runs carry the
    same antenna lever arm, so it cancels in the comparison).
@@ -21,9 +23,10 @@ would write by the use it is for:
    so a set that loses one outage to win another is not taken); otherwise every identified
    coefficient is written at its prior (value and sigma; the kind's generic prior for a config
    without ``coefficients``), marked ``kept prior (validation)`` with both scores in its
-   ``source``. The dominance rule was chosen over "better on the mean" after both were seen on
-   the six calibration flights of ``vdmnav outage-check`` (``docs/results.md`` round 13): they
-   differ on one of them (the Cessna at telemetry rates, 99.5 / 44.3 m against 98.4 / 47.8 m).
+   ``source``. The dominance rule and the second pass were chosen after the first pass and both
+   rules were seen on the six calibration flights of ``vdmnav outage-check`` (``docs/results.md``
+   round 13): with one pass, "better on the mean" and dominance differ on one of them, and the
+   second pass refuses one set that one pass adopted and later navigated 11 % worse.
 
 The validation outages lie inside the data the coefficients were fitted on: what they test is not
 the fit (whose residuals are the regression's) but whether the set predicts the aircraft's path
@@ -43,7 +46,7 @@ from typing import Any, cast
 import numpy as np
 import yaml
 
-from shared.flightlog import FlightLog, read_flight
+from shared.flightlog import FlightLog, FlightLogError, read_flight
 from shared.messages import Message
 from vdm_estimator.config import (
     ConfigError,
@@ -67,9 +70,10 @@ class Layout:
     lead_s: float = 120.0  #: from the window's start to the first outage
     outage_s: float = 120.0  #: length of one outage
     gap_s: float = 60.0  #: GNSS between two outages
+    passes: int = 2  #: navigation passes, each pass's outages shifted by period / passes
 
 
-LAYOUT = Layout()  #: the default (a 10-minute window: two outages)
+LAYOUT = Layout()  #: the default (a 10-minute window: two passes of two outages)
 
 
 @dataclass(frozen=True)
@@ -121,15 +125,23 @@ class Validation:
         }
 
 
-def validation_spans(window: tuple[float, float], layout: Layout = LAYOUT) -> tuple[Span, ...]:
-    """The validation outages of an identification window ``(start, end)`` [s]."""
+def validation_passes(
+    window: tuple[float, float], layout: Layout = LAYOUT
+) -> tuple[tuple[Span, ...], ...]:
+    """The validation outages of an identification window ``(start, end)`` [s], per navigation
+    pass (passes without an outage that fits are left out)."""
     lo, hi = window
-    out: list[Span] = []
-    t = lo + layout.lead_s
-    while t + layout.outage_s <= hi:
-        out.append((t, layout.outage_s))
-        t += layout.outage_s + layout.gap_s
-    return tuple(out)
+    period = layout.outage_s + layout.gap_s
+    passes = []
+    for k in range(max(1, layout.passes)):
+        out: list[Span] = []
+        t = lo + layout.lead_s + k * period / max(1, layout.passes)
+        while t + layout.outage_s <= hi:
+            out.append((t, layout.outage_s))
+            t += period
+        if out:
+            passes.append(tuple(out))
+    return tuple(passes)
 
 
 def adopts(identified: tuple[float, ...], prior: tuple[float, ...]) -> bool:
@@ -202,8 +214,8 @@ def validate(
     navigator loads it (the priors; the kind's generic ones for a config without
     ``coefficients``) and with the identified ``section_yaml`` in its place; the identified set
     is adopted when it is no worse on each and better on their mean (:func:`adopts`)."""
-    spans = validation_spans(window, layout)
-    if not spans:
+    passes = validation_passes(window, layout)
+    if not passes:
         need = layout.lead_s + layout.outage_s
         span = window[1] - window[0]
         return Validation((), note=f"the window is {span:.0f} s, under {need:.0f} s")
@@ -212,11 +224,15 @@ def validate(
         cfg = load_platform_config(path)
     except ConfigError as exc:
         raise IdentificationError(str(exc)) from exc
-    log = read_flight(flight)
     ident = replaced_coefficients(path, section_yaml)
-    prior = outage_rms(log, cfg, spans)
-    found = outage_rms(log, ident, spans)
-    return Validation(spans, prior, found, adopts(found, prior))
+    flat = tuple(s for spans in passes for s in spans)
+    try:
+        log = read_flight(flight)
+        prior = tuple(r for spans in passes for r in outage_rms(log, cfg, spans))
+        found = tuple(r for spans in passes for r in outage_rms(log, ident, spans))
+    except (FlightLogError, ValueError) as exc:  # e.g. no GNSS fix inside an outage
+        return Validation(flat, note=f"cannot score the outages: {exc}")
+    return Validation(flat, prior, found, adopts(found, prior))
 
 
 def apply(reps: list[CoefReport], v: Validation) -> list[CoefReport]:
