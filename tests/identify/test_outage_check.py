@@ -110,6 +110,9 @@ def test_rerun_reuses_the_work_folder_and_prints_the_verdicts(
     assert text.count("identified no worse than prior") == 2
     assert text.count("identified better than coasting") == 2
     assert "85+40 s" in text and "50+25 s" in text
+    # the quick protocol's 80-s calibration window is too short for identify's validation
+    assert res["identification"]["validation"]["adopted"] is None
+    assert "validation: not run (the window is" in text
 
 
 def test_a_work_folder_of_another_check_is_refused(

@@ -437,19 +437,10 @@ def markdown(result: dict[str, Any]) -> str:
         + ", the others written at their prior."
         + _rates_text(result.get("rates_hz")),
     ]
-    val = idn.get("validation")
-    if val and val.get("adopted") is not None:
-        cells = "; ".join(
-            f"{s:.0f}+{d:.0f} s: {i:.1f} vs {p:.1f} m"
-            for (s, d), i, p in zip(val["spans_s"], val["identified_rms_m"], val["prior_rms_m"],
-                                    strict=True)
-        )  # fmt: skip
-        lines.append(
-            f"Validation inside the window (identified vs prior, horizontal RMS against the "
-            f"withheld GNSS fixes): {cells}: {'adopted' if val['adopted'] else 'refused'}."
-        )
-    elif val:
-        lines.append(f"Validation: not run ({val.get('note', '')}).")
+    if idn.get("validation"):
+        from vdm_estimator.identify.validate import Validation
+
+        lines.append(Validation.from_dict(idn["validation"]).summary() + ".")
     for fl in result["flights"]:
         w = ", ".join(f"{v:g}" for v in fl["wind_n"])
         lines += [

@@ -115,6 +115,17 @@ class Validation:
             f"{self.prior_mean:.1f} m: {verdict}"
         )
 
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Validation:
+        """The inverse of :meth:`as_dict`."""
+        return cls(
+            tuple((float(a), float(b)) for a, b in d["spans_s"]),
+            tuple(float(x) for x in d["prior_rms_m"]),
+            tuple(float(x) for x in d["identified_rms_m"]),
+            d["adopted"],
+            str(d.get("note", "")),
+        )
+
     def as_dict(self) -> dict[str, Any]:
         return {
             "spans_s": [list(s) for s in self.spans],
