@@ -139,9 +139,11 @@ def _flood(
     suffix: str,
     payloads: list[bytes],
     make_handle: Callable[[Service], Callable[[str, bytes], None]],
+    before_put: Callable[[int], None] | None = None,
 ) -> Service:
     """A slow consumer (``make_handle(svc)``, inbox of 10) on ``suffix`` behind a BLOCK
-    publisher of ``payloads``; returns the service once every payload is handled or dropped."""
+    publisher of ``payloads`` (``before_put(i)`` called before the i-th put); returns the
+    service once every payload is handled or dropped."""
     config = ServiceConfig(
         name="slow", zenoh=client_settings, args=argparse.Namespace(inbox_size=10)
     )
@@ -156,7 +158,9 @@ def _flood(
                 keys.key(suffix), congestion_control=zenoh.CongestionControl.BLOCK
             )
             assert wait_for(lambda: pub.matching_status.matching, 10)  # type: ignore[attr-defined]
-            for payload in payloads:
+            for i, payload in enumerate(payloads):
+                if before_put is not None:
+                    before_put(i)
                 pub.put(payload)
             wait_for(lambda: svc.counters["received"] + svc.counters["dropped"] >= n, 20)
         finally:
@@ -165,16 +169,37 @@ def _flood(
     return svc
 
 
+class _StallOnce:
+    """A consumer's stall: on its first call it waits (at most 20 s) until ``dropped`` samples
+    have found the inbox full, then sets ``resumed``; every call takes 1 ms. Waiting on the
+    counter rather than on a fixed slowness makes the overflow certain: with a plain 1-ms
+    consumer a fresh clone's run lost no run of samples longer than 2 s of flight, and the test
+    failed on timing, not on the service."""
+
+    def __init__(self, svc: Service, dropped: int) -> None:
+        self.svc, self.dropped = svc, dropped
+        self.resumed = threading.Event()
+
+    def __call__(self) -> None:
+        if not self.resumed.is_set():
+            wait_for(lambda: self.svc.counters["dropped"] >= self.dropped, 20, 0.005)
+            self.resumed.set()
+        time.sleep(0.001)
+
+
 def test_full_inbox_drops_and_counts(
     session: zenoh.Session, client_settings: ZenohSettings
 ) -> None:
-    """A slow consumer (1 ms per sample, inbox of 10) behind a BLOCK publisher of 400 samples."""
+    """A slow consumer (stalled until the inbox of 10 overflows, then 1 ms per sample) behind a
+    BLOCK publisher of 400 samples."""
     n = 400
     handled: list[int] = []
 
-    def make_handle(_svc: Service) -> Callable[[str, bytes], None]:
+    def make_handle(svc: Service) -> Callable[[str, bytes], None]:
+        stall = _StallOnce(svc, 1)
+
         def handle(_key: str, _payload: bytes) -> None:
-            time.sleep(0.001)
+            stall()
             handled.append(1)
 
         return handle
@@ -188,14 +213,20 @@ def test_full_inbox_drops_and_counts(
 def test_stamps_after_dropped_samples_are_not_future(
     session: zenoh.Session, client_settings: ZenohSettings
 ) -> None:
-    """Samples 0.1 s apart into an inbox of 10 behind a 1-ms consumer: runs of more than 2 s of
-    flight are dropped. The first sample after each loss re-learns the flight clock (a gap
-    marker, ``clock_resyncs``) instead of being rejected as far-future."""
+    """Samples 0.1 s apart into an inbox of 10 behind a consumer stalled until 100 have been
+    dropped, then 1 ms per sample; the publisher holds its 200th sample until the consumer has
+    resumed and emptied its inbox, so samples come after a loss of at least 18.9 s of flight.
+    The first sample after each loss re-learns the flight clock (a gap marker,
+    ``clock_resyncs``) instead of being rejected as far-future."""
     stamps: list[int] = []
+    stalls: list[_StallOnce] = []
 
     def make_handle(svc: Service) -> Callable[[str, bytes], None]:
+        stall = _StallOnce(svc, 100)
+        stalls.append(stall)
+
         def handle(key: str, payload: bytes) -> None:
-            time.sleep(0.001)
+            stall()
             msg = svc.decode(payload, key)
             if msg is not None:
                 stamps.append(msg.t_ns)
@@ -204,7 +235,13 @@ def test_stamps_after_dropped_samples_are_not_future(
 
     payloads = [encode(GnssPos(t_ns=(1 + i) * 100_000_000, source="t", lla=(0.1, 0.2, 3.0),
                                sigma_ned=(1, 1, 1))) for i in range(3000)]  # fmt: skip
-    svc = _flood(session, client_settings, keys.GNSS_POS, payloads, make_handle)
+
+    def before_put(i: int) -> None:
+        if i == 200:  # the rest only once the consumer has resumed and drained its inbox
+            assert stalls[0].resumed.wait(20), "the consumer never resumed"
+            assert wait_for(lambda: stalls[0].svc.backlog() == 0, 20, 0.001)
+
+    svc = _flood(session, client_settings, keys.GNSS_POS, payloads, make_handle, before_put)
     gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
     assert max(gaps) > 2_000_000_000  # more than max_ahead_s of flight was lost at once
     assert svc.counters["future"] == 0 and svc.stamps.resyncs > 0
