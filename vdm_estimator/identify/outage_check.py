@@ -212,8 +212,9 @@ def simulate_flight(
 
 def identified_config(prior_config: Path, section_yaml: str, out: Path) -> Path:
     """The shipped config with its ``coefficients:`` section replaced by ``identify``'s."""
-    raw = yaml.safe_load(prior_config.read_text())
-    raw["coefficients"] = yaml.safe_load(section_yaml)["coefficients"]
+    from vdm_estimator.identify.validate import with_section
+
+    raw = with_section(prior_config, section_yaml)
     out.write_text(
         f"# {prior_config.name} with the coefficients of vdmnav identify (outage check)\n"
         + yaml.safe_dump(raw, sort_keys=False)

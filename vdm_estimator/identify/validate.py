@@ -55,6 +55,7 @@ from vdm_estimator.config import (
     parse_platform_config,
     resolve_config_path,
 )
+from vdm_estimator.evaluation.reference import FlightReference, reference_from_flight
 from vdm_estimator.identify.preprocess import IdentificationError
 from vdm_estimator.identify.report import CoefReport
 
@@ -179,22 +180,32 @@ class _Until:
         return getattr(self._log, name)
 
 
-def replaced_coefficients(path: Path, section_yaml: str) -> PlatformConfig:
-    """The config at ``path`` with its ``coefficients:`` section replaced by (or, for a config
-    without one, set to) ``section_yaml``'s."""
+def with_section(path: Path, section_yaml: str) -> dict[str, Any]:
+    """The parsed YAML of the config at ``path`` with its ``coefficients:`` section replaced by
+    (or, for a config without one, set to) ``section_yaml``'s."""
     try:
         raw = yaml.safe_load(path.read_text())
         raw["coefficients"] = yaml.safe_load(section_yaml)["coefficients"]
-        return parse_platform_config(raw, str(path))
-    except (OSError, TypeError, KeyError, yaml.YAMLError, ConfigError) as exc:
+    except (OSError, TypeError, KeyError, yaml.YAMLError) as exc:
+        raise IdentificationError(f"{path}: cannot build the identified config: {exc}") from exc
+    return cast(dict[str, Any], raw)
+
+
+def replaced_coefficients(path: Path, section_yaml: str) -> PlatformConfig:
+    """The config at ``path`` with ``section_yaml``'s coefficients (:func:`with_section`)."""
+    try:
+        return parse_platform_config(with_section(path, section_yaml), str(path))
+    except ConfigError as exc:
         raise IdentificationError(f"{path}: cannot build the identified config: {exc}") from exc
 
 
-def outage_rms(log: FlightLog, cfg: PlatformConfig, spans: tuple[Span, ...]) -> tuple[float, ...]:
+def outage_rms(
+    log: FlightLog, cfg: PlatformConfig, spans: tuple[Span, ...], ref: FlightReference
+) -> tuple[float, ...]:
     """Horizontal RMS [m] of the configured VDM over each of ``spans`` (GNSS withheld there),
-    against the withheld GNSS fixes; the flight navigated up to the last span's end."""
+    against the withheld GNSS fixes (``ref``, the flight's GNSS reference); the flight navigated
+    up to the last span's end."""
     from vdm_estimator.evaluation.cli_helpers import solution_trajectories
-    from vdm_estimator.evaluation.reference import reference_from_flight
     from vdm_estimator.evaluation.report import evaluate
     from vdm_estimator.navigate_methods import navigate_methods
 
@@ -203,7 +214,6 @@ def outage_rms(log: FlightLog, cfg: PlatformConfig, spans: tuple[Span, ...]) -> 
     traj = solution_trajectories(sol)
     if METHOD not in traj:
         return tuple(math.inf for _ in spans)  # no solution: never better than anything
-    ref = reference_from_flight(log.path, "gnss")
     res = evaluate(str(log.path), ref.trajectory, {METHOD: traj[METHOD]}, spans, ref.t0_ns,
                    ref.as_dict())  # fmt: skip
     out = []
@@ -239,8 +249,9 @@ def validate(
     flat = tuple(s for spans in passes for s in spans)
     try:
         log = read_flight(flight)
-        prior = tuple(r for spans in passes for r in outage_rms(log, cfg, spans))
-        found = tuple(r for spans in passes for r in outage_rms(log, ident, spans))
+        ref = reference_from_flight(log.path, "gnss")  # once, for all four runs
+        prior = tuple(r for spans in passes for r in outage_rms(log, cfg, spans, ref))
+        found = tuple(r for spans in passes for r in outage_rms(log, ident, spans, ref))
     except (FlightLogError, ValueError) as exc:  # e.g. no GNSS fix inside an outage
         return Validation(flat, note=f"cannot score the outages: {exc}")
     return Validation(flat, prior, found, adopts(found, prior))
