@@ -5,7 +5,14 @@ The live simulator's messages are bit-identical to the one-shot simulator's
 offline runner on the same flight written by ``simulate``, with the outage the graph actually
 applied (the GNSS samples ingest withheld, read back from the recorder), commands re-tagged by
 the time-sync service as in the demo: stated tolerance 6 m as in ``test_svc_estimators``.
-Measured: max 0.05-0.09 m with the 12 s outage. (A service change that published before running
+Measured: max 0.05-0.09 m with the 12 s outage.
+
+Speed 4, not 8: once in five fresh-clone suites (round 13) the graph was 11.6 m off at 8x,
+its counts not recorded. The likeliest cause: the VDM service keeps 1 s of flight
+(``retention_s``) for back-propagation, so at 8x a 125-ms stall of the extra time-sync hop
+makes commands too old to replay (with both cores busy, ``too_old`` reached 22 at 8x; max error
+0.07 m there). At 4x the margin is 250 ms of wall-clock; a failure now names the service's
+late, replayed, too-old and missed counts. (A service change that published before running
 the manager's epochs diverged by kilometres over rtf15's 8-minute outage through the graph and
 still passed this test: it is not a guard against that; ``make demo`` showed it.)"""
 
@@ -30,7 +37,7 @@ from vdm_estimator.navigate import run_navigation
 from vdm_estimator.sim.output import write_flight
 from vdm_estimator.sim.runner import SimSettings, simulate
 
-DURATION_S, SPEED, OUTAGE_AT_S, OUTAGE_S = 60.0, 8.0, 40.0, 12.0
+DURATION_S, SPEED, OUTAGE_AT_S, OUTAGE_S = 60.0, 4.0, 40.0, 12.0
 
 
 def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
@@ -70,7 +77,8 @@ def test_graph_on_the_live_simulator(tmp_path: Path) -> None:
     err = [np.linalg.norm(lla_to_ned(raw["lla"][a], ref) - lla_to_ned(np.array(vdm[b].lla), ref))
            for a, b in zip(i, j, strict=True)]  # fmt: skip
     print(f"live sim graph vs offline: median {np.median(err):.3f} m, max {max(err):.3f} m")
-    assert max(err) < 6.0, max(err)
+    c = st_in.counters
+    assert max(err) < 6.0, (max(err), {k: c[k] for k in ("late", "replayed", "too_old", "missed")})
 
 
 def test_up_needs_exactly_one_source(tmp_path: Path) -> None:
