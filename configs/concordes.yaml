@@ -130,7 +130,6 @@ filter:
     vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V"}
     mean_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "random walk of the mean horizontal wind state (the gusts decay to it; its uncertainty is in P)", source: "as tp2"}
     coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "= the gust drive: the gusts stay free while coasting"}
-    coast_mean_per_speed: {value: 0.02, unit: 1/sqrt(s), min: 0, max: 1, description: "while coasting the mean wind is a random walk of max(mean_sigma, this x |mean wind|): its drift, which nothing observes without GNSS, grows with its strength", source: "the simulated environment: the mean wind varies by 0.3 of its speed per axis over a 900-s period, whose mean squared change over a 2-8 min outage is that of a random walk of 0.016-0.021 x |w| (docs/estimator.md round 14)"}
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
   init:
     wind_sigma: {value: 3.0, unit: m/s, min: 0, max: 50, description: "initial wind sigma", source: "chosen"}

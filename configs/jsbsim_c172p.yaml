@@ -147,7 +147,6 @@ filter:
     vertical_tau_s: {value: 2.0, unit: s, min: 0, max: 1000, description: "vertical gust time constant (0: random walk)", source: "Dryden L_w / V = 50 m / 25 m/s"}
     mean_sigma: {value: 0.05, unit: m/s/sqrt(s), min: 0, max: 10, description: "random walk of the mean horizontal wind state", source: "the loader's default, in force before: this file named a key 'mean_tau_s' that nothing read"}
     coast_sigma: {value: 0.4, unit: m/s/sqrt(s), min: 0, max: 10, description: "horizontal wind drive while coasting (no GNSS accepted)", source: "tuned: = the gust drive sqrt(2 sigma^2/tau) = 0.4, i.e. the gusts stay free while coasting (rtf15 458 -> 352 m, off13 70 -> 66 m; docs/estimator.md round 3)"}
-    coast_mean_per_speed: {value: 0.02, unit: 1/sqrt(s), min: 0, max: 1, description: "while coasting the mean wind is a random walk of max(mean_sigma, this x |mean wind|): its drift, which nothing observes without GNSS, grows with its strength", source: "the simulated environment: the mean wind varies by 0.3 of its speed per axis over a 900-s period, whose mean squared change over a 2-8 min outage is that of a random walk of 0.016-0.021 x |w| (docs/estimator.md round 14)"}
     coast_after_s: {value: 1.0, unit: s, min: 0, max: 100, description: "no GNSS accepted this long -> coasting", source: "chosen: 5 GNSS periods"}
   recovery:
     after_s: {value: 5.0, unit: s, min: 0, max: 600, description: "consecutive GNSS gate rejections this long -> reset the observed block and force-fuse (0: off)", source: "chosen, PX4-style reset"}

@@ -19,11 +19,6 @@ defaults below when a key is absent:
   The TP2 and ConcordeS defaults set it equal to the gust drive ``sqrt(2 sigma^2 / tau)``, i.e. the
   gusts stay free while coasting (round 3 in ``docs/estimator.md``: freezing them, 0.05, pushed
   the gust-induced side force into the yaw); a random-walk wind keeps its own noise.
-- ``filter.wind_model.coast_mean_per_speed`` [1/sqrt(s)]: while coasting the mean-wind state's
-  random walk is ``max(mean_sigma, k |wm|)``, ``k`` this value and ``|wm|`` the estimated mean
-  wind speed: the mean wind drifts in proportion to its strength, and without GNSS nothing
-  observes the drift, so its uncertainty must grow at the environment's rate (round 14 in
-  ``docs/estimator.md``); ``0`` or absent: ``mean_sigma`` throughout.
 - ``filter.coefficient_model.tau_s`` [s]: coefficient dynamics (:class:`CoefficientModel`).
 - ``filter.coasting.consider_gyro_bias``, ``consider_accel_bias`` (true/false): while coasting
   the IMU bias blocks are consider states too (:class:`CoastingModel`).
@@ -56,7 +51,6 @@ class WindModel:
     mean_sigma: float = 0.05  # random walk of the mean horizontal wind state [m/s/sqrt(s)]
     coast_sigma: float = 0.05  # horizontal wind random walk without GNSS aiding [m/s/sqrt(s)]
     coast_after_s: float = 1.0  # aiding lost this long -> coast_sigma [s]
-    coast_mean_per_speed: float = 0.0  # coasting mean-wind drive per m/s of mean wind [1/sqrt(s)]
 
     @property
     def horizontal_psd(self) -> float:
@@ -167,9 +161,6 @@ def parse_tuning(r: Reader) -> Tuning:
         mean_sigma=_opt(r, f"{wm}.mean_sigma", "m/s/sqrt(s)", d.mean_sigma),
         coast_sigma=_opt(r, f"{wm}.coast_sigma", "m/s/sqrt(s)", d.coast_sigma),
         coast_after_s=_opt(r, f"{wm}.coast_after_s", "s", d.coast_after_s),
-        coast_mean_per_speed=_opt(
-            r, f"{wm}.coast_mean_per_speed", "1/sqrt(s)", d.coast_mean_per_speed
-        ),
     )
     rec = RecoveryPolicy(_opt(r, "filter.recovery.after_s", "s", RecoveryPolicy().after_s, False))
     caps = InitCaps(_opt(r, "filter.init.bias_w_sigma_max", "rad/s", 0.0))

@@ -72,7 +72,6 @@ class EKF:
         self._q0 = -1 if platform.quat is None else int(platform.quat.start)
         self._constrain = getattr(platform, "constrain", None)  # optional platform hook
         self._qc_coast = getattr(platform, "qc_coast", platform.qc)  # Qc while coasting
-        self._coast_noise = getattr(platform, "coast_noise", None)  # its state-dependent part
         # gain mask while coasting (0: consider element, Schmidt update) and the platform's
         # coasting hook (coefficients held); a toy platform may have neither
         self._mask_aided = np.ones(n_dx)
@@ -114,11 +113,7 @@ class EKF:
         rk4_stage(x, k[2], dt, xt)
         pl.f(xt, u, k[3])
         rk4_combine(x, k, dt, self._q0)
-        qc = pl.qc
-        if self.coasting:
-            qc = self._qc_coast
-            if self._coast_noise is not None:
-                self._coast_noise(x, qc)
+        qc = self._qc_coast if self.coasting else pl.qc
         covariance_predict(self.P, self._F, self._G, qc, dt)
         self._guard()
 

@@ -7,7 +7,6 @@ eq. (1)-(20)). Concrete platforms (``tp2``, ``concordes``) only name their gener
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -60,11 +59,6 @@ class VdmPlatform:
         w0 = model.noise_blocks["wind"][0]
         aided = self.qc[w0 : w0 + 2]
         self.qc_coast[w0 : w0 + 2] = np.minimum(aided, self.tuning.wind.coast_sigma**2)
-        #: coasting hook of the EKF's prediction (None: ``qc_coast`` as it is)
-        self.coast_noise: Callable[[Arr, Arr], None] | None = None
-        if self.tuning.wind.coast_mean_per_speed > 0 and "wind_mean" in model.noise_blocks:
-            self._wm_w = model.noise_blocks["wind_mean"][0]
-            self.coast_noise = self._coast_mean_wind_noise
         self.quat: slice | None = model.layout.sx("quat")
         self._f, self._F, self._G = model.f, model.F, model.G
         self._add = np.array(
@@ -244,16 +238,6 @@ class VdmPlatform:
                 )
             qc[start : start + size] = sigmas[block] ** 2
         return qc
-
-    def _coast_mean_wind_noise(self, x: Arr, qc: Arr) -> None:
-        """Set the mean-wind drive of the coasting ``qc`` from the state ``x``: a random walk of
-        ``max(mean_sigma, k |wm|)`` per horizontal axis (``filter.wind_model.coast_mean_per_speed``,
-        ``docs/estimator.md`` round 14). A function of the state alone, so a replay after a
-        rollback predicts with the same noise."""
-        wm = self.tuning.wind
-        n, e = x[self._wm_x], x[self._wm_x + 1]
-        sigma = max(wm.mean_sigma, wm.coast_mean_per_speed * math.hypot(n, e))
-        qc[self._wm_w : self._wm_w + 2] = sigma * sigma
 
     def _horizontal_wind_sigma(self) -> float:
         wm = self.tuning.wind
