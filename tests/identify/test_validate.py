@@ -87,7 +87,7 @@ def test_refused_set_without_priors_gets_the_kinds_generic_ones() -> None:
 
 
 @pytest.fixture(scope="module")
-def calm_flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def flight(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The 90-s calm flight, simulated once for the module's navigation tests."""
     folder = tmp_path_factory.mktemp("validate")
     base = scenarios.SCENARIOS["short"]
@@ -115,8 +115,7 @@ def _section(scale: dict[str, float]) -> str:
     return yaml.safe_dump({"coefficients": raw})
 
 
-def test_navigation_refuses_a_section_far_off_and_keeps_an_equal_one_out(calm_flight: Path) -> None:
-    flight = calm_flight
+def test_navigation_refuses_a_section_far_off_and_keeps_an_equal_one_out(flight: Path) -> None:
     assert load_platform_config("tp2")  # the prior config the validation navigates
     bad = validate(flight, "tp2", _section({"C_FT1": 0.3, "C_Fx1": 4.0}), (5.0, 90.0), SHORT)
     assert bad.spans == ((50.0, 25.0),)
@@ -130,9 +129,8 @@ def test_navigation_refuses_a_section_far_off_and_keeps_an_equal_one_out(calm_fl
 
 
 def test_a_window_without_gnss_in_its_outages_is_not_validated_and_says_why(
-    calm_flight: Path,
+    flight: Path,
 ) -> None:
-    flight = calm_flight
     late = Layout(lead_s=200.0, outage_s=25.0, gap_s=10.0, passes=1)  # past the flight's end
     v = validate(flight, "tp2", _section({"C_FT1": 0.5}), (0.0, 400.0), late)
     assert v.adopted is None and "cannot score the outages" in v.note
